@@ -1,0 +1,282 @@
+"""The executive module (thesis 5.1.1): two CACLA networks, reach and grasp, and the
+sequence that runs them. Pure numpy; the simulator is reached only through joint angles
+in and joint targets out, so the same object drives the robot, the demonstrator and a
+ROS node.
+
+What is learned and what is designed
+------------------------------------
+Learned by CACLA (mns_ros.motor.training):
+- reach network: the arm. State = the 7 arm angles (rescaled to [-1, 1]), the error of
+  the hand pose against the current target pose (position / 5 cm, rotation vector /
+  0.5 rad, root frame; the hand pose comes from the joint angles through the arm's own
+  forward model, :mod:`mns_ros.sim.kinematics`), the grasp type (one-hot). Action = 7
+  joint increments in [-1, 1] x a step size that shrinks with the remaining error
+  (:func:`reach_step`). It brings the hand to each target of the sequence: pre-grasp,
+  grasp, lift.
+- grasp network: the hand. State = the 9 commanded hand angles (rescaled), the 9
+  deviations of the measured hand angles from the commanded ones (a finger stopped by
+  the object lags its command: proprioceptive touch, no tactile sensor), the grasp type
+  (one-hot), the object's size within its range, the step of the closure. Action = a
+  hand posture ([-1, 1] over each motor's range) that the command approaches by at most
+  DQ_HAND per control step (:func:`hand_command`), N_CLOSE steps.
+Designed (mns_ros.sim.tasks): where the hand goes for each grasp type (target poses),
+the hand's pre-shape while reaching, and the phase switching below.
+
+The sequence (one step = one control step of the simulator, 80 ms):
+REACH (target pre-grasp, hand opening into the pre-shape) -> APPROACH (target grasp)
+-> GRASP (arm still, grasp network closes the hand) -> LIFT (a target rising 2 cm per
+step to 8 cm above the grasp, hand held) -> done. A phase ends when its target is reached within tolerance or after its step
+budget; sequences are 18-30 steps.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..data.dataset import GRASPS, grasp_index
+from ..models.cacla import CACLA
+from ..models.io import ModelFileError, load_npz, save_npz
+from ..sim import kinematics as kin
+from ..sim import tasks
+
+N_ARM, N_HAND = kin.N_ARM, kin.N_MOTORS - kin.N_ARM
+LO, HI = kin.JOINT_RANGE[:, 0], kin.JOINT_RANGE[:, 1]
+DQ_ARM = 0.15            # rad per control step at |a| = 1, far from the target
+DQ_HAND = 0.35
+N_CLOSE = 6              # closure steps of the grasp network
+POS_SCALE, ROT_SCALE = 0.05, 0.5      # coarse error scales
+POS_FINE, ROT_FINE = 0.01, 0.1        # fine error scales (saturate at 1)
+
+N_REACH_STATE = N_ARM + 3 + 3 + 3 + 3 + len(GRASPS)
+N_GRASP_STATE = N_HAND + N_HAND + len(GRASPS) + 1 + 1
+
+# Phase budgets (steps) and tolerances (m, rad) for a target to count as reached.
+PHASES = ("reach", "approach", "grasp", "lift", "done")
+BUDGET = {"reach": 14, "approach": 8, "grasp": N_CLOSE, "lift": 8}
+TOLERANCE = {"reach": (0.012, 0.12), "approach": (0.004, 0.06), "lift": (0.012, 0.12)}
+TARGET_OF = {"reach": "pregrasp", "approach": "grasp", "lift": "lift"}
+PRESHAPE_STEPS = 6       # the hand reaches its pre-shape over this many reach steps
+LIFT_RATE = 0.02         # m per step: the lift target rises from the grasp pose to 8 cm
+
+# The robot's starting posture ("home": hand raised above the table, in view).
+HOME_DEG = (-30.0, 40.0, 20.0, 70.0, 0.0, -20.0, 0.0, 0, 10, 0, 0, 0, 0, 0, 0, 0)
+HOME = np.radians(np.asarray(HOME_DEG, dtype=float))
+
+
+def rescale(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Angles to [-1, 1] over [lo, hi] (the thesis's per-DoF rescaling)."""
+    return 2.0 * (q - lo) / (hi - lo) - 1.0
+
+
+def one_hot(grasp: np.ndarray | int, n: int = len(GRASPS)) -> np.ndarray:
+    g = np.asarray(grasp, dtype=int)
+    return np.eye(n)[g]
+
+
+def reach_state(q_arm: np.ndarray, grasp: np.ndarray | int, point: np.ndarray,
+                p_target: np.ndarray, R_target: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(state (..., 22), position error (..., 3) m, rotation error (..., 3) rad). The pose
+    error enters twice: coarse (5 cm, 0.5 rad per unit) and fine (1 cm, 0.1 rad per unit,
+    saturating at 1) so that the last millimetres still move the inputs."""
+    e_p, e_r = kin.pose_error(q_arm, point, p_target, R_target)
+    g = np.broadcast_to(one_hot(grasp), q_arm.shape[:-1] + (len(GRASPS),))
+    s = np.concatenate([rescale(q_arm, LO[:N_ARM], HI[:N_ARM]),
+                        np.clip(e_p / POS_SCALE, -5, 5), np.clip(e_r / ROT_SCALE, -5, 5),
+                        np.tanh(e_p / POS_FINE), np.tanh(e_r / ROT_FINE), g], axis=-1)
+    return s, e_p, e_r
+
+
+def reach_step(e_p: np.ndarray, e_r: np.ndarray) -> np.ndarray:
+    """Joint step (rad) that |a| = 1 stands for: DQ_ARM far from the target, shrinking in
+    proportion to the remaining error below 5 cm (or 0.5 rad), down to DQ_ARM / 40. With
+    the logarithmic reward this makes the reach problem look the same at every scale, so
+    the network's precision is relative to the error it corrects."""
+    d = np.linalg.norm(e_p, axis=-1) / POS_SCALE + np.linalg.norm(e_r, axis=-1) / ROT_SCALE
+    return DQ_ARM * np.clip(d, 0.025, 1.0)
+
+
+def hand_command(cmd_hand: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """The grasp network's action is a hand posture: [-1, 1] spans each motor's range.
+    The command moves toward it by at most DQ_HAND per step (the fingers close over
+    several steps instead of striking the object)."""
+    target = LO[N_ARM:] + 0.5 * (np.clip(a, -1, 1) + 1.0) * (HI[N_ARM:] - LO[N_ARM:])
+    return cmd_hand + np.clip(target - cmd_hand, -DQ_HAND, DQ_HAND)
+
+
+def size_feature(grasp: str, size) -> float:
+    """The object's characteristic size within its range, in [-1, 1] (can radius, card
+    thickness, ball radius)."""
+    k = {"power": 0, "side": 1, "precision": 0}[grasp]
+    lo, hi = tasks.SIZE_RANGES[grasp][k]
+    return float(2.0 * (float(np.asarray(size).ravel()[k]) - lo) / (hi - lo) - 1.0)
+
+
+def grasp_state(cmd_hand: np.ndarray, q_hand: np.ndarray, grasp: int, size_feat: float,
+                step: int) -> np.ndarray:
+    """(19,) state of the grasp network."""
+    return np.concatenate([rescale(cmd_hand, LO[N_ARM:], HI[N_ARM:]),
+                           np.clip((cmd_hand - q_hand) / 0.5, -3, 3), one_hot(grasp),
+                           [size_feat, step / N_CLOSE]])
+
+
+@dataclass
+class ObjectInfo:
+    """What the executive needs of its target object, in the acting arm's root frame."""
+    grasp: str
+    position: np.ndarray
+    size: np.ndarray
+    yaw: float = 0.0
+
+
+@dataclass
+class _Episode:
+    grasp: str
+    g: int
+    targets: dict
+    size_feat: float
+    phase: str = "reach"
+    k: int = 0                  # steps in the current phase
+    steps: int = 0
+    cmd: np.ndarray | None = None
+    start_hand: np.ndarray | None = None
+    log: list = field(default_factory=list)
+
+
+class ExecutivePolicy:
+    """Reach + grasp actors and the grasp sequence. :meth:`begin` a grasp, then call
+    :meth:`step` with the measured joint angles once per control step until :attr:`done`.
+    Deterministic (no exploration) unless ``explore`` is set on the networks."""
+
+    def __init__(self, reach: CACLA, grasp: CACLA, meta: dict[str, Any] | None = None):
+        if reach.n_state != N_REACH_STATE or reach.n_action != N_ARM:
+            raise ValueError(f"reach network must map {N_REACH_STATE} -> {N_ARM}, "
+                             f"got {reach.n_state} -> {reach.n_action}")
+        if grasp.n_state != N_GRASP_STATE or grasp.n_action != N_HAND:
+            raise ValueError(f"grasp network must map {N_GRASP_STATE} -> {N_HAND}, "
+                             f"got {grasp.n_state} -> {grasp.n_action}")
+        self.reach, self.grasp = reach, grasp
+        self.meta = dict(meta or {})
+        self.explore_reach = False
+        self.explore_grasp = False
+        self.episode: _Episode | None = None
+
+    # --- one grasp ----------------------------------------------------------------------
+    def begin(self, obj: ObjectInfo, q: np.ndarray) -> None:
+        """Start a grasp sequence on ``obj`` from the measured posture ``q`` (16)."""
+        g = grasp_index(obj.grasp)
+        q = np.asarray(q, dtype=float)
+        targets = tasks.grasp_targets(obj.grasp, obj.position, obj.size, obj.yaw)
+        self.episode = _Episode(obj.grasp, g, targets, size_feature(obj.grasp, obj.size),
+                                cmd=q.copy(), start_hand=q[N_ARM:].copy())
+
+    @property
+    def done(self) -> bool:
+        return self.episode is None or self.episode.phase == "done"
+
+    @property
+    def phase(self) -> str:
+        return "done" if self.episode is None else self.episode.phase
+
+    def step(self, q: np.ndarray) -> np.ndarray:
+        """Next 16 joint targets from the measured joint angles ``q`` (radians)."""
+        ep = self.episode
+        if ep is None:
+            raise ValueError("no grasp begun: call begin() first")
+        q = np.asarray(q, dtype=float)
+        if q.shape != (kin.N_MOTORS,):
+            raise ValueError(f"q must be {kin.N_MOTORS} joint angles, got shape {q.shape}")
+        if ep.phase == "done":
+            return ep.cmd.copy()
+        self._advance_phase(q)
+        if ep.phase == "done":
+            return ep.cmd.copy()
+        cmd = ep.cmd.copy()
+        if ep.phase == "grasp":
+            s = grasp_state(ep.cmd[N_ARM:], q[N_ARM:], ep.g, ep.size_feat, ep.k)
+            a = self.grasp.act(s, explore=self.explore_grasp)
+            cmd[N_ARM:] = hand_command(ep.cmd[N_ARM:], a)
+            ep.log.append(("grasp", s, a))
+        else:
+            t = self.target(ep.phase, ep.k)
+            s, e_p, e_r = reach_state(q[:N_ARM], ep.g, t.point, t.position, t.rotation)
+            a = self.reach.act(s, explore=self.explore_reach)
+            cmd[:N_ARM] = np.clip(q[:N_ARM] + reach_step(e_p, e_r) * np.clip(a, -1, 1),
+                                  LO[:N_ARM], HI[:N_ARM])
+            if ep.phase == "reach":
+                f = min(1.0, (ep.k + 1) / PRESHAPE_STEPS)
+                cmd[N_ARM:] = ep.start_hand + f * (tasks.preshape(ep.grasp) - ep.start_hand)
+            ep.log.append((ep.phase, s, a))
+        ep.cmd = cmd
+        ep.k += 1
+        ep.steps += 1
+        return cmd.copy()
+
+    def target(self, phase: str, k: int | None = None) -> tasks.HandTarget:
+        """The hand target of a reach phase; during the lift, at step ``k`` (None: its
+        end), a target rising LIFT_RATE per step so the object is not yanked."""
+        ep = self.episode
+        t = ep.targets[TARGET_OF[phase]]
+        if phase == "lift" and k is not None:
+            g = ep.targets["grasp"]
+            up = min(tasks.LIFT, LIFT_RATE * (k + 1))
+            t = tasks.HandTarget(t.point, g.position + np.array([0.0, 0.0, up]), t.rotation)
+        return t
+
+    def pose_error(self, q: np.ndarray, phase: str | None = None) -> tuple[float, float]:
+        """(position m, angle rad) of the hand against the (final) target of ``phase``."""
+        ep = self.episode
+        t = self.target(phase or ep.phase)
+        e_p, e_r = kin.pose_error(np.asarray(q)[:N_ARM], t.point, t.position, t.rotation)
+        return float(np.linalg.norm(e_p)), float(np.linalg.norm(e_r))
+
+    def _advance_phase(self, q: np.ndarray) -> None:
+        ep = self.episode
+        while ep.phase != "done":
+            if ep.phase == "grasp":
+                finished = ep.k >= BUDGET["grasp"]
+            else:
+                ep_pos, ep_rot = self.pose_error(q)
+                tol_p, tol_r = TOLERANCE[ep.phase]
+                reached = ep_pos < tol_p and ep_rot < tol_r
+                # the pre-shape must be complete before leaving the reach phase
+                if ep.phase == "reach" and ep.k < PRESHAPE_STEPS:
+                    reached = False
+                finished = reached or ep.k >= BUDGET[ep.phase]
+            if not finished:
+                return
+            ep.phase = PHASES[PHASES.index(ep.phase) + 1]
+            ep.k = 0
+            if ep.phase == "grasp":
+                ep.cmd[:N_ARM] = q[:N_ARM]   # hold the arm where it is
+
+    # --- files --------------------------------------------------------------------------
+    def save(self, path: str) -> None:
+        save_npz(path, KIND, VERSION, {**self.reach.arrays("reach_"), **self.grasp.arrays("grasp_")},
+                 meta={"reach": self.reach.hyper(), "grasp": self.grasp.hyper(), **self.meta})
+
+    @classmethod
+    def load(cls, path: str) -> "ExecutivePolicy":
+        arrays, meta, _ = load_npz(path, KIND, VERSION, required=("reach_actor_W1", "grasp_actor_W1"))
+        reach = CACLA.from_arrays(arrays, meta.get("reach", {}), "reach_", str(path))
+        grasp = CACLA.from_arrays(arrays, meta.get("grasp", {}), "grasp_", str(path))
+        try:
+            return cls(reach, grasp, {k: v for k, v in meta.items() if k not in ("reach", "grasp")})
+        except ValueError as exc:
+            raise ModelFileError(f"{path}: {exc}") from None
+
+
+KIND = "executive_policy"
+VERSION = 1
+
+
+def new_networks(seed: int, n_hidden_reach: int = 64, n_hidden_grasp: int = 32) -> tuple[CACLA, CACLA]:
+    rng = np.random.default_rng(seed)
+    # gamma = 0: each reach step is judged by the progress it makes (the reward is the
+    # drop of a logarithmic pose distance); longer horizons learned markedly worse here.
+    reach = CACLA(N_REACH_STATE, N_ARM, n_hidden_reach, alpha_actor=0.001, alpha_critic=0.002,
+                  gamma=0.0, sigma=0.3, rng=rng, batch_mean=False)
+    grasp = CACLA(N_GRASP_STATE, N_HAND, n_hidden_grasp, alpha_actor=0.02, alpha_critic=0.02,
+                  gamma=0.95, sigma=0.4, rng=rng)
+    return reach, grasp
