@@ -1,0 +1,96 @@
+"""Generate the grasp dataset (thesis 5.1.1) from the robot's own grasps in MuJoCo.
+
+For each grasp type, N instances: a random placement (position, size, heading within the
+ranges of mns_ros.sim.tasks) and a start posture (home +- 10 deg per arm joint), grasped by
+the trained executive policy in full physics. Recorded per control step: the 16 measured
+joint angles (the motor sequence) and the 20 keypoints. The visual sequences are made as
+the thesis made them: the self-observed 3-D trajectory (0 deg) is turned about the
+vertical axis through the workspace by 90, 180 and 270 deg and each is projected onto the
+right eye (mns_ros.sim.camera). Motor values are rescaled per DoF over the joint ranges,
+retina values per value over one range fitted to all perspectives of the whole dataset
+(``retina_range``, kept in the file for live use).
+
+Every attempt is kept with its success label (lifted >= 5 cm and held >= 1 s).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..motor.episode import run_grasp
+from ..motor.executive import HOME, LO, HI, N_ARM, ExecutivePolicy
+from ..sim import camera as cam
+from ..sim import kinematics as kin
+from ..sim import tasks
+from ..sim.arm import ArmSim
+from .dataset import GRASPS, PERSPECTIVES, GraspDataset
+
+START_NOISE_DEG = 10.0
+
+
+def start_posture(rng: np.random.Generator) -> np.ndarray:
+    q = HOME.copy()
+    q[:N_ARM] += rng.uniform(-np.radians(START_NOISE_DEG), np.radians(START_NOISE_DEG), N_ARM)
+    return np.clip(q, LO, HI)
+
+
+def record_instances(policy: ExecutivePolicy, instances: int, seed: int, progress=None,
+                     sim: ArmSim | None = None) -> list:
+    """Run ``instances`` grasps per type; returns the GraspRecords (types interleaved)."""
+    if instances < 1:
+        raise ValueError(f"instances must be >= 1, got {instances}")
+    rng = np.random.default_rng(seed)
+    sim = sim or ArmSim()
+    records = []
+    for i in range(instances):
+        for grasp in GRASPS:
+            placement = tasks.sample_placement(grasp, rng)
+            rec = run_grasp(sim, policy, placement, start=start_posture(rng))
+            records.append((grasp, i, rec))
+            if progress is not None:
+                progress.update(1)
+    return records
+
+
+def perspective_pixels(keypoints: np.ndarray, camera: cam.PinholeCamera | None = None) -> np.ndarray:
+    """(T, 20, 3) self keypoints -> (4, T, 40) retina pixels, PERSPECTIVES order."""
+    camera = camera or cam.PinholeCamera.eye()
+    return np.stack([camera.retina(cam.rotate_about_workspace(keypoints, p)) for p in PERSPECTIVES])
+
+
+def build_dataset(records: list, meta: dict) -> GraspDataset:
+    joint_range = kin.JOINT_RANGE.copy()
+    pixels = [perspective_pixels(rec.keypoints) for _, _, rec in records]
+    rr = cam.retina_range(np.concatenate([p.reshape(-1, cam.N_RETINA) for p in pixels]))
+    motor = [cam.rescale(rec.motor, joint_range) for _, _, rec in records]
+    visual = [cam.rescale(p, rr) for p in pixels]
+    order = sorted(range(len(records)), key=lambda k: (GRASPS.index(records[k][0]), records[k][1]))
+    success = np.array([records[k][2].success for k in order])
+    per_grasp = {g: float(np.mean([r.success for gg, _, r in records if gg == g])) for g in GRASPS}
+    c = cam.PinholeCamera.eye()
+    meta = dict(meta)
+    meta.update(
+        success_rate=per_grasp,
+        control_dt=0.08,
+        perspectives="self trajectory turned about the vertical axis through the workspace "
+                     "centre (counter-clockwise seen from above), then projected (thesis 5.1.1)",
+        workspace_axis=list(tasks.WORKSPACE_CENTRE),
+        camera=dict(position=c.position.tolist(), rotation=c.rotation.tolist(),
+                    fovy_deg=c.fovy_deg, width=c.width, height=c.height),
+        retina_layout="u0, v0, u1, v1, ... for the 16 joints (joint_names order) then the thumb, "
+                      "index, middle and ring fingertips; pixels, v down",
+        placements=[dict(grasp=records[k][0], xy=list(records[k][2].placement.xy),
+                         size=list(records[k][2].placement.size), yaw=records[k][2].placement.yaw)
+                    for k in order],
+    )
+    return GraspDataset(
+        grasp=[GRASPS.index(records[k][0]) for k in order],
+        instance=[records[k][1] for k in order], success=success,
+        motor=[motor[k] for k in order], visual=[visual[k] for k in order],
+        joint_names=kin.JOINT_NAMES, joint_range=joint_range, retina_range=rr, meta=meta)
+
+
+def generate(policy: ExecutivePolicy, instances: int, seed: int, progress=None,
+             meta: dict | None = None) -> GraspDataset:
+    records = record_instances(policy, instances, seed, progress)
+    return build_dataset(records, dict(meta or {}, seed=seed, instances_per_grasp=instances,
+                                       source="mns dataset generate"))
