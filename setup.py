@@ -7,7 +7,8 @@ from setuptools import find_packages, setup
 package_name = "mns_ros"
 
 # One executable per node kind (`ros2 run mns_ros NAME`) plus the `mns` command.
-console_scripts = [
+NODES = ("arm_sim", "cacla_motor", "camera", "msom", "bal_pf", "stsa")
+console_scripts = [f"{n} = mns_ros.nodes.{n}:main" for n in NODES] + [
     "mns = mns_ros.cli:main",
 ]
 

@@ -19,7 +19,7 @@ from .reader import Bag, BagError, BagMessage, open_bag, read_messages
 GRASP_EVENT_TOPIC = "/mns/grasp_event"
 GRASP_EVENT_TYPE = "mns_msgs/msg/GraspEvent"
 ACTORS = ("self", "other")            # GraspEvent.ACTOR_SELF, ACTOR_OTHER
-PHASE_START, PHASE_END = 0, 1         # GraspEvent.PHASE_*
+PHASE_START, PHASE_END, PHASE_RESULT = 0, 1, 2   # GraspEvent.PHASE_*
 
 
 def _name(names: tuple[str, ...], index: int) -> str:
@@ -35,7 +35,7 @@ class Grasp:
     start_ns: int | None = None       # bag (receive) time of START
     end_ns: int | None = None         # bag time of END
     steps: int | None = None          # from END
-    success: bool | None = None       # from END
+    success: bool | None = None       # from RESULT (or END, in bags without RESULT)
     start_event: object = field(default=None, repr=False)
     end_event: object = field(default=None, repr=False)
 
@@ -80,8 +80,15 @@ class _Pairing:
         self.open: dict[int, Grasp] = {}      # started, not ended
         self.latest: dict[int, Grasp] = {}    # newest grasp of each id
 
-    def add(self, timestamp: int, ev) -> Grasp:
+    def add(self, timestamp: int, ev) -> Grasp | None:
         sid = int(ev.sequence_id)
+        if ev.phase == PHASE_RESULT:
+            # the judgement after END (the motor node holds the object first): it sets
+            # success of the grasp of that id; bags of older graphs carry it in END
+            g = self.latest.get(sid)
+            if g is not None:
+                g.success = bool(ev.success)
+            return g
         if ev.phase == PHASE_START:
             g = Grasp(sid, _name(GRASPS, ev.grasp), _name(ACTORS, ev.actor), int(ev.perspective),
                       start_ns=timestamp, start_event=ev)
@@ -135,7 +142,8 @@ def grasp_sequences(bag: Bag | str | Path, topics: Iterable[str],
     for m in read_messages(bag, [event_topic] + topics):
         if m.topic == event_topic:
             g = pairing.add(m.timestamp, m.message)
-            collected.setdefault(id(g), {t: [] for t in topics})
+            if g is not None:
+                collected.setdefault(id(g), {t: [] for t in topics})
             continue
         sid = getattr(m.message, "sequence_id", None)
         if sid is not None:

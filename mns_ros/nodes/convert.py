@@ -22,10 +22,9 @@ def stamp_ns(stamp: Time) -> int:
 
 
 # --- joint states ------------------------------------------------------------------------
-def joint_vector(msg: JointState, names: Sequence[str], joint_range: np.ndarray) -> np.ndarray:
-    """The 16 joint angles (radians) of ``names`` from a JointState, rescaled per DoF to
-    [-1, 1] with ``joint_range`` (thesis 5.1.1). Extra joints (e.g. a demonstrator's) are
-    ignored only if they are not ours; every one of ours must be present and finite."""
+def joint_positions(msg: JointState, names: Sequence[str]) -> np.ndarray:
+    """The angles (radians) of ``names``, in that order, from a JointState. Extra joints
+    (not ours) are ignored; every one of ours must be present and finite."""
     if len(msg.position) != len(msg.name):
         raise BadMessage("wrong_length", f"JointState has {len(msg.name)} names but "
                                          f"{len(msg.position)} positions")
@@ -40,6 +39,13 @@ def joint_vector(msg: JointState, names: Sequence[str], joint_range: np.ndarray)
     if not np.isfinite(q).all():
         bad = [names[i] for i in np.flatnonzero(~np.isfinite(q))]
         raise BadMessage("nan", f"JointState position of {', '.join(bad[:4])} is not finite")
+    return q
+
+
+def joint_vector(msg: JointState, names: Sequence[str], joint_range: np.ndarray) -> np.ndarray:
+    """``joint_positions`` rescaled per DoF to [-1, 1] with ``joint_range`` (thesis 5.1.1),
+    clipped as :class:`mns_ros.pipeline.inference.Encoding` does."""
+    q = joint_positions(msg, names)
     lo, hi = joint_range[:, 0], joint_range[:, 1]
     return np.clip(2.0 * (q - lo) / (hi - lo) - 1.0, -1.0, 1.0)
 
@@ -87,6 +93,17 @@ def code_bits(msg: SparseCode, area: str, rows: int, cols: int) -> np.ndarray:
     bits = np.zeros(n, dtype=np.float64)
     bits[active] = 1.0
     return bits
+
+
+def code_active(msg: SparseCode, area: str, rows: int, cols: int, k: int) -> np.ndarray:
+    """The active units of a code from ``area`` on a rows x cols map with k winners, in
+    a grasp sequence; BadMessage naming what is wrong otherwise."""
+    bits = code_bits(msg, area, rows, cols)
+    if msg.k != k:
+        raise BadMessage("wrong_k", f"SparseCode k = {msg.k}, the {area} map's codes have k = {k}")
+    if msg.sequence_id == 0:
+        raise BadMessage("no_sequence", f"{area} code with sequence_id 0: it belongs to no grasp sequence")
+    return np.flatnonzero(bits)
 
 
 def make_code(area: str, rows: int, cols: int, active: np.ndarray, seq: int, step: int,

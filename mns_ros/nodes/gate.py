@@ -45,6 +45,7 @@ class Final:
     payloads: tuple = ()   # those inputs, in stamp order
     retracted: int = 0     # steps processed live that lay after t1
     info: Any = None
+    expected: int | None = field(default=None, compare=False)   # END.steps (None: no END came)
 
 
 class GateError(ValueError):
@@ -134,6 +135,18 @@ class SequenceGate:
         w.t1, w.expected = stamp_ns, steps
         return self._settle()
 
+    def clear(self) -> None:
+        """Forget every pending sequence, buffered input and known sequence id: time has
+        been reset (the simulator's ~/reset, a bag played again) and stamps start over."""
+        self._recent.clear()
+        self._windows.clear()
+        self._known.clear()
+        self._last_input_ns = -1
+
+    @property
+    def last_input_ns(self) -> int:
+        return self._last_input_ns
+
     def expire(self) -> list:
         """The caller's timeout after an END: finalise what has ended, with what arrived."""
         out = []
@@ -176,5 +189,5 @@ class SequenceGate:
         complete = w.expected is not None and len(within) >= w.expected
         out = [] if w.reset_sent else [Reset(w.seq, w.info)]
         out.append(Final(w.seq, len(within), complete, tuple(p for _, p in within),
-                         len(w.accepted) - len(within), w.info))
+                         len(w.accepted) - len(within), w.info, w.expected))
         return out

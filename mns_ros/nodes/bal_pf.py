@@ -1,0 +1,85 @@
+"""``bal_pf``: the PF pathway, one trained BAL net between the F5 and STSp codes.
+
+Backward (B: visual -> motor): every STSp code evokes an F5 code, the mirror activity,
+on ``f5/mirror`` (with the activity x^B as a picture on ``f5/mirror/activity``). Forward
+(F: motor -> visual): every F5 code of the robot's own grasp gives the visual code it
+expects to see, on ``stsp/expected``. Both through :class:`~mns_ros.pipeline.inference.Mind`
+(BAL then k-WTA with the target map's k), exactly as the offline pipeline computes them.
+
+The node keeps no state between messages: each output is a function of one input code,
+carries its sequence, step, final flag and stamp, so the node can be restarted mid-grasp
+and the graph carries on with the next code.
+"""
+from __future__ import annotations
+
+import numpy as np
+from mns_msgs.msg import SparseCode
+from sensor_msgs.msg import Image
+
+from ..ros.qos import IMAGES, STREAM
+from ._common import RUN_DIR, loading, run_dir
+from .base import MnsNode, Param, run
+from .convert import BadMessage, activity_image, code_active, make_code
+
+
+class BalPfNode(MnsNode):
+    DEFAULT_NAME = "bal_pf"
+    PARAMS = (
+        RUN_DIR,
+        Param("publish_activations", True, "fill SparseCode.activations with x^B (mirror) and y^F (expected)"),
+        Param("activity_image", True, "publish f5/mirror/activity (sensor_msgs/Image mono8)"),
+        Param("image_scale", 8, "pixels per unit side in the activity picture", range=(1, 64)),
+    )
+
+    def __init__(self, name: str | None = None, **kwargs):
+        super().__init__(name or self.DEFAULT_NAME, **kwargs)
+        rd = run_dir(self)
+        with loading():
+            self.mind = rd.mind()
+        f5, stsp = self.mind.f5.msom, self.mind.stsp.msom
+        self.f5_shape = (f5.rows, f5.cols, self.mind.f5.k)
+        self.stsp_shape = (stsp.rows, stsp.cols, self.mind.stsp.k)
+        self.mind.mirror(np.arange(self.mind.stsp.k))           # warm up before the first grasp
+        self.mind.expected_visual(np.arange(self.mind.f5.k))
+        self.pub_mirror = self.create_publisher(SparseCode, "f5/mirror", STREAM)
+        self.pub_expected = self.create_publisher(SparseCode, "stsp/expected", STREAM)
+        self.pub_image = (self.create_publisher(Image, "f5/mirror/activity", IMAGES)
+                          if self.p.activity_image else None)
+        self.create_subscription(SparseCode, "stsp/code", self._on_stsp, STREAM)
+        self.create_subscription(SparseCode, "f5/code", self._on_f5, STREAM)
+        pf = self.mind.pf
+        self.get_logger().info(f"PF BAL {pf.n_x}-{pf.n_h}-{pf.n_y} from {rd.path}")
+
+    def _on_stsp(self, msg: SparseCode) -> None:
+        try:
+            active = code_active(msg, "STSp", *self.stsp_shape)
+        except BadMessage as exc:
+            self.drop(exc.cause, str(exc))
+            return
+        x_B, mirror = self.mind.mirror(active)
+        rows, cols, _ = self.f5_shape
+        self.pub_mirror.publish(make_code("F5", rows, cols, mirror, msg.sequence_id, msg.step, msg.final,
+                                          msg.header.stamp, x_B if self.p.publish_activations else None))
+        if self.pub_image is not None:
+            self.pub_image.publish(activity_image(x_B, rows, cols, msg.header.stamp, "F5", self.p.image_scale))
+        self.count("mirror_codes")
+
+    def _on_f5(self, msg: SparseCode) -> None:
+        try:
+            active = code_active(msg, "F5", *self.f5_shape)
+        except BadMessage as exc:
+            self.drop(exc.cause, str(exc))
+            return
+        y_F, expected = self.mind.expected_visual(active)
+        rows, cols, _ = self.stsp_shape
+        self.pub_expected.publish(make_code("STSp", rows, cols, expected, msg.sequence_id, msg.step, msg.final,
+                                            msg.header.stamp, y_F if self.p.publish_activations else None))
+        self.count("expected_codes")
+
+
+def main(args=None) -> int:
+    return run(BalPfNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,127 @@
+"""``camera``: the perceptual module (thesis 5.1.1) - the 20 keypoints of the acting arm
+projected onto the right-eye retina, 40 values rescaled to [-1, 1], on ``stsp/input``.
+
+Only keypoints within a grasp sequence are sent on (the sequence comes from the grasp
+events, by stamp; each message carries its sequence_id and step, so bags of the graph are
+training material):
+- a grasp of the robot itself (actor SELF): each step in all four perspectives by the
+  thesis's method - the 3-D points turned about the vertical axis through the workspace
+  by 0, 90, 180 and 270 degrees, then projected;
+- a grasp of the demonstrator (actor OTHER): its own keypoints as the eye sees them, in
+  the perspective it stands at.
+The eye, the workspace axis and the rescaling are those the run's dataset was made with
+(``dataset.npz`` metadata and ``encoding.json``), so live input matches training input.
+"""
+from __future__ import annotations
+
+import numpy as np
+from mns_msgs.msg import GraspEvent, Keypoints
+
+from ..data.dataset import PERSPECTIVES
+from ..ros.qos import EVENTS, STREAM
+from ._common import RUN_DIR, GatedStream, loading, run_dir, time_msg
+from .base import MnsNode, Param, StartupError, run
+from .convert import BadMessage, keypoint_array, stamp_ns
+
+
+def eye_of(meta: dict):
+    """(PinholeCamera, workspace axis (x, y)) the dataset was projected with; the scene's
+    eye and workspace centre when the dataset does not say (StartupError if the dataset
+    says something else than a pinhole eye)."""
+    from ..sim.camera import PinholeCamera
+    from ..sim.tasks import WORKSPACE_CENTRE
+    c = meta.get("camera")
+    axis = tuple(meta.get("workspace_axis", WORKSPACE_CENTRE))
+    if c is None:
+        return PinholeCamera.eye(), axis, "the scene's eye (the dataset names no camera)"
+    try:
+        cam = PinholeCamera(np.asarray(c["position"], float), np.asarray(c["rotation"], float),
+                            float(c["fovy_deg"]), int(c["width"]), int(c["height"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise StartupError(f"the run's dataset names a camera this node cannot use ({exc})") from None
+    return cam, axis, "the dataset's eye"
+
+
+class CameraNode(MnsNode):
+    DEFAULT_NAME = "camera"
+    PARAMS = (
+        RUN_DIR,
+        Param("end_timeout", 1.0, "seconds to wait for a sequence's last keypoints after its END",
+              range=(0.01, 60.0)),
+    )
+
+    def __init__(self, name: str | None = None, **kwargs):
+        super().__init__(name or self.DEFAULT_NAME, **kwargs)
+        from ..sim.camera import rotate_about_workspace
+        self._rotate = rotate_about_workspace
+        rd = run_dir(self)
+        with loading():
+            self.encoding = rd.encoding()
+            meta = rd.dataset().meta
+        self.eye, self.axis, which = eye_of(meta)
+        if meta.get("source") == "synthetic":
+            self.get_logger().warning("the run was trained on a SYNTHETIC dataset: its retina is not "
+                                      "this scene's eye, so live input will not look like training input")
+        self.pub = self.create_publisher(Keypoints, "stsp/input", STREAM)
+        self.stream = GatedStream(self, self, self.p.end_timeout, accepts=_acting)
+        self.create_subscription(Keypoints, "arm/keypoints", self._on_keypoints, STREAM)
+        self.create_subscription(GraspEvent, "mns/grasp_event", self.stream.event, EVENTS)
+        self.get_logger().info(f"projecting onto {which}, rescaled by {rd.file('encoding.json')}")
+
+    def _on_keypoints(self, msg: Keypoints) -> None:
+        try:
+            points = keypoint_array(msg)
+        except BadMessage as exc:
+            self.drop(exc.cause, str(exc))
+            return
+        if msg.actor > Keypoints.ACTOR_OTHER:
+            self.drop("bad_actor", f"Keypoints actor {msg.actor}, expected 0 (SELF) or 1 (OTHER)")
+            return
+        self.stream.input(stamp_ns(msg.header.stamp), (points, int(msg.actor), int(msg.perspective)))
+
+    def retina(self, points: np.ndarray, actor: int, perspective: int) -> list[tuple[int, np.ndarray]]:
+        """[(perspective, 40 retina values in [-1, 1])]: four for the robot's own arm, one
+        (where the demonstrator stands) for the demonstrator's."""
+        if actor == Keypoints.ACTOR_SELF:
+            views = [(p, self._rotate(points, p, self.axis)) for p in PERSPECTIVES]
+        else:
+            views = [(perspective, points)]
+        return [(p, self.encoding.retina(self.eye.retina(pts))) for p, pts in views]
+
+    # --- gate actions --------------------------------------------------------------------
+    def on_reset(self, seq: int, event) -> None:
+        pass
+
+    def on_step(self, seq: int, step: int, t: int, payload) -> None:
+        points, actor, perspective = payload
+        try:
+            views = self.retina(points, actor, perspective)
+        except ValueError as exc:          # a keypoint behind the eye
+            self.drop("behind_eye", f"sequence {seq} step {step}: {exc}")
+            return
+        stamp = time_msg(t)
+        for p, r in views:
+            out = Keypoints(actor=actor, perspective=p, sequence_id=seq, step=step)
+            out.header.stamp = stamp
+            out.header.frame_id = "retina"
+            out.retina = r.astype(np.float32).tolist()
+            self.pub.publish(out)
+        self.count("steps")
+
+    def on_final(self, final) -> None:
+        pass
+
+
+def _acting(event: GraspEvent, payload) -> bool:
+    """Keypoints of the arm that performs the sequence (the demonstrator's only from
+    where the event says it stands)."""
+    _, actor, perspective = payload
+    return actor == event.actor and (actor == Keypoints.ACTOR_SELF or perspective == event.perspective)
+
+
+def main(args=None) -> int:
+    return run(CameraNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
