@@ -1,5 +1,6 @@
 """ament_python set-up for mns_ros: installs the package, its ament index marker, the
 package manifest, parameter files and launch files, and one console script per node."""
+import os
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -21,6 +22,9 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
+        # the shipped trained run (what the nodes load by default) and its report
+        ("share/" + package_name + "/runs/default", [f for f in glob("runs/default/*") if os.path.isfile(f)]),
+        ("share/" + package_name + "/runs/default/report", glob("runs/default/report/*")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

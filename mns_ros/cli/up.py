@@ -25,6 +25,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--ready-timeout", type=float, default=60.0, metavar="S",
                    help="seconds for every node to appear in the graph (default 60)")
     p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    p.add_argument("--respawn", action="store_true",
+                   help="start a node again when it exits (as launch_ros respawn); without it, a node "
+                        "that exits stops the whole graph with status 1")
     p.set_defaults(func=run)
 
 
@@ -34,7 +37,7 @@ def default_log_dir() -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..nodes.graph import default_params_file, select
+    from ..nodes.graph import RUN_DIR_NODES, default_params_file, select
     from ..ros.cli_node import cli_node
     from ..ros.launcher import GraphProcesses
 
@@ -52,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
             RunDir(args.run).validate()
         except RunDirError as exc:
             raise CliError(str(exc)) from None
-        overrides = {s.name: {"run_dir": os.path.abspath(args.run)} for s in specs}
+        overrides = {s.name: {"run_dir": os.path.abspath(args.run)} for s in specs if s.name in RUN_DIR_NODES}
     log_dir = args.log_dir or default_log_dir()
     graph = GraphProcesses(specs, log_dir, params, overrides)
     stopping = False
@@ -77,9 +80,18 @@ def run(args: argparse.Namespace) -> int:
                            f"(see their logs in {log_dir})", code=1)
         print("all nodes up; Ctrl-C stops them", flush=True)
         started = time.monotonic()
+        respawns = Respawns()
         while not stopping:
             if graph.dead():
-                raise CliError(_died(graph), code=1)
+                if not args.respawn:
+                    raise CliError(_died(graph), code=1)
+                for c in graph.dead():
+                    why = respawns.refuse(c)
+                    if why:
+                        raise CliError(f"{_died(graph, c)}; {why}", code=1)
+                    new = graph.start_one(c.spec)
+                    print(f"node {c.spec.name} exited with status {c.proc.returncode}; started again: "
+                          f"pid {new.proc.pid}", flush=True)
             if args.duration is not None and time.monotonic() - started >= args.duration:
                 break
             time.sleep(0.2)
@@ -92,8 +104,28 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _died(graph) -> str:
-    c = graph.dead()[0]
+class Respawns:
+    """Respawn bookkeeping: a node that keeps dying right after its start is given up."""
+    QUICK_S = 5.0        # a death this soon after the start counts as a failed start
+    LIMIT = 3            # failed starts in a row
+
+    def __init__(self) -> None:
+        self.started: dict[str, float] = {}
+        self.failed: dict[str, int] = {}
+
+    def refuse(self, child) -> str | None:
+        name = child.spec.name
+        now = time.monotonic()
+        quick = now - self.started.get(name, -1e9) < self.QUICK_S
+        self.failed[name] = self.failed.get(name, 0) + 1 if quick else 0
+        self.started[name] = now
+        if self.failed[name] >= self.LIMIT:
+            return f"it failed {self.LIMIT} times within {self.QUICK_S:g} s of starting; not starting it again"
+        return None
+
+
+def _died(graph, c=None) -> str:
+    c = c or graph.dead()[0]
     last = c.tail(3).strip().splitlines()
     why = last[-1] if last else "no output"
     return f"node {c.spec.name} exited with status {c.proc.returncode}: {why} (log: {c.log_path})"

@@ -4,7 +4,6 @@ from a node's event and stream subscriptions."""
 from __future__ import annotations
 
 import os
-import sys
 import time
 from contextlib import contextmanager
 from typing import Any, Callable
@@ -25,15 +24,8 @@ PHASES = (GraspEvent.PHASE_START, GraspEvent.PHASE_END, GraspEvent.PHASE_RESULT)
 def shipped_run_dir() -> str:
     """The run the repository ships (made by ``mns train``): ``runs/default`` of a source
     checkout, else the installed ``share/mns_ros/runs/default``."""
-    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    source = os.path.join(here, SHIPPED_RUN)
-    if os.path.isdir(source):
-        return source
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        return os.path.join(get_package_share_directory("mns_ros"), SHIPPED_RUN)
-    except Exception:  # noqa: BLE001 - not an ament install: the interpreter's prefix
-        return os.path.join(sys.prefix, "share", "mns_ros", SHIPPED_RUN)
+    from .graph import share_path
+    return share_path(SHIPPED_RUN)
 
 
 def resolve_run_dir(value: str) -> str:
@@ -43,9 +35,8 @@ def resolve_run_dir(value: str) -> str:
 def _check_run_dir(value: str) -> str | None:
     path = resolve_run_dir(value)
     if not os.path.isdir(path):
-        what = "the shipped run" if not value else "no such directory"
-        return (f"{what} ({path}) is not there; allowed: a run directory made by "
-                f"`mns train --out DIR` (empty for the shipped run)")
+        what = f"the shipped run {path} is not there" if not value else f"no such directory {path}"
+        return f"{what}; allowed: a run directory made by `mns train --out DIR` (empty: the shipped run)"
     return None
 
 

@@ -3,6 +3,7 @@
 exits cleanly on Ctrl-C or SIGTERM and with one clear line on a bad parameter."""
 from __future__ import annotations
 
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -138,10 +139,14 @@ class MnsNode(Node):
                           if dropped else "ok")
         values = {f"dropped/{c}": str(n) for c, n in sorted(self.drop.counts.items())}
         values["dropped/total"] = str(dropped)
+        values["pid"] = str(os.getpid())
         values.update({k: str(v) for k, v in sorted(self.stats.items())})
+        # publishers matched to each input: a node started again shows when it hears its inputs
+        values.update({f"publishers{sub.topic_name}": str(sub.get_publisher_count())
+                       for sub in self.subscriptions if sub.topic_name != "/parameter_events"})
         values.update(self.diagnostic_values())
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg = DiagnosticArray(statuses=[status])
+        msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics.publish(msg)
 
@@ -149,6 +154,15 @@ class MnsNode(Node):
 def _type_name(value: Any) -> str:
     return {bool: "true or false", int: "an integer", float: "a floating-point number (e.g. 1.0)",
             str: "a string"}.get(type(value), type(value).__name__)
+
+
+def _node_name(node_class: type, argv: Sequence[str]) -> str:
+    """The name the node would have had: a ``__node:=NAME`` remap, else its default."""
+    for a in argv:
+        for prefix in ("__node:=", "__name:="):
+            if a.startswith(prefix):
+                return a[len(prefix):]
+    return getattr(node_class, "DEFAULT_NAME", node_class.__name__)
 
 
 def run(node_class: type, args: Sequence[str] | None = None) -> int:
@@ -159,7 +173,7 @@ def run(node_class: type, args: Sequence[str] | None = None) -> int:
     try:
         node = node_class()
     except (ParameterError, StartupError) as exc:
-        print(f"[{getattr(node_class, 'DEFAULT_NAME', node_class.__name__)}] cannot start: {exc}",
+        print(f"[{_node_name(node_class, sys.argv if args is None else args)}] cannot start: {exc}",
               file=sys.stderr)
         rclpy.try_shutdown()
         return 2

@@ -42,6 +42,19 @@ def eye_of(meta: dict):
     return cam, axis, "the dataset's eye"
 
 
+def retina_views(eye, axis, encoding, points: np.ndarray, actor: int,
+                 perspective: int) -> list[tuple[int, np.ndarray]]:
+    """[(perspective, 40 retina values in [-1, 1])] of 20 world keypoints: four for the
+    robot's own arm (turned about the workspace axis, then projected: thesis 5.1.1), one,
+    where it stands, for the demonstrator's. ValueError for a point behind the eye."""
+    from ..sim.camera import rotate_about_workspace
+    if actor == Keypoints.ACTOR_SELF:
+        views = [(p, rotate_about_workspace(points, p, axis)) for p in PERSPECTIVES]
+    else:
+        views = [(perspective, points)]
+    return [(p, encoding.retina(eye.retina(pts))) for p, pts in views]
+
+
 class CameraNode(MnsNode):
     DEFAULT_NAME = "camera"
     PARAMS = (
@@ -52,8 +65,6 @@ class CameraNode(MnsNode):
 
     def __init__(self, name: str | None = None, **kwargs):
         super().__init__(name or self.DEFAULT_NAME, **kwargs)
-        from ..sim.camera import rotate_about_workspace
-        self._rotate = rotate_about_workspace
         rd = run_dir(self)
         with loading():
             self.encoding = rd.encoding()
@@ -80,13 +91,7 @@ class CameraNode(MnsNode):
         self.stream.input(stamp_ns(msg.header.stamp), (points, int(msg.actor), int(msg.perspective)))
 
     def retina(self, points: np.ndarray, actor: int, perspective: int) -> list[tuple[int, np.ndarray]]:
-        """[(perspective, 40 retina values in [-1, 1])]: four for the robot's own arm, one
-        (where the demonstrator stands) for the demonstrator's."""
-        if actor == Keypoints.ACTOR_SELF:
-            views = [(p, self._rotate(points, p, self.axis)) for p in PERSPECTIVES]
-        else:
-            views = [(perspective, points)]
-        return [(p, self.encoding.retina(self.eye.retina(pts))) for p, pts in views]
+        return retina_views(self.eye, self.axis, self.encoding, points, actor, perspective)
 
     # --- gate actions --------------------------------------------------------------------
     def on_reset(self, seq: int, event) -> None:

@@ -31,13 +31,26 @@ GRAPH: tuple[NodeSpec, ...] = (
 )
 
 
+# Nodes with a run_dir parameter (`mns up --run` and the launch file's run_dir set it).
+RUN_DIR_NODES: tuple[str, ...] = ("cacla_motor", "camera", "f5", "stsp", "bal_pf", "stsa")
+
+
+def share_path(*parts: str) -> str:
+    """A file of the package: from the source checkout when running from one, else from
+    the installed share/mns_ros (the ament index on a ROS install, else this prefix)."""
+    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    if os.path.exists(os.path.join(here, "package.xml")):      # a source checkout (or editable install)
+        return os.path.join(here, *parts)
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return os.path.join(get_package_share_directory("mns_ros"), *parts)
+    except Exception:  # noqa: BLE001 - no ament index entry: this interpreter's prefix
+        return os.path.join(sys.prefix, "share", "mns_ros", *parts)
+
+
 def default_params_file() -> str:
     """config/mns.yaml of a source checkout, else the installed share/mns_ros/config copy."""
-    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    source = os.path.join(here, "config", "mns.yaml")
-    if os.path.exists(source):
-        return source
-    return os.path.join(sys.prefix, "share", "mns_ros", "config", "mns.yaml")
+    return share_path("config", "mns.yaml")
 
 
 def ros_args(spec: NodeSpec, params_file: str | None, overrides: Mapping[str, object] = {}) -> list[str]:

@@ -1,0 +1,312 @@
+"""The live graph as separate processes, started the way a user starts it (`mns up`):
+an observed grasp's final mirror code equals the offline pipeline's; the robot's own
+grasp is encoded by F5 exactly as offline; malformed messages on every input topic are
+dropped and counted while every node keeps running; bal_pf killed mid-grasp is started
+again and the graph carries on; SIGTERM stops every node.
+
+One graph serves the whole module (tests run in file order; the last one stops it)."""
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from mns_ros.nodes.graph import GRAPH, default_params_file
+from mns_ros.ros.graph_client import GraphClient
+
+SELF, OTHER = 0, 1
+POWER, SIDE, PRECISION = 0, 1, 2
+GRASP_TIMEOUT = 90.0
+
+
+class Up:
+    """`mns up` running in the background, its output collected line by line."""
+
+    def __init__(self, argv, env=None):
+        self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                     env=env)
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip("\n"))
+
+    def wait_line(self, pattern: str, timeout: float) -> re.Match | None:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            for line in list(self.lines):
+                m = re.search(pattern, line)
+                if m:
+                    return m
+            if self.proc.poll() is not None and not self._reader.is_alive():
+                return None
+            time.sleep(0.05)
+        return None
+
+    def pids(self) -> dict[str, int]:
+        """Node name -> the latest pid `mns up` reported for it."""
+        out = {}
+        for line in self.lines:
+            m = re.match(r"\s+(\w+)\s+pid (\d+)\s", line) or re.search(r"node (\w+) exited .* pid (\d+)", line)
+            if m:
+                out[m[1]] = int(m[2])
+        return out
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:        # a zombie of ours is dead too
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[-1][0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.fixture(scope="module")
+def graph(graph_run, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("graph")
+    params = yaml.safe_load(open(default_params_file()))
+    params["/arm_sim"]["ros__parameters"]["real_time_factor"] = 4.0     # 20 ms per 80 ms step
+    params["/cacla_motor"]["ros__parameters"].update(home_steps=4, hold=0.4)
+    params_file = tmp / "mns.yaml"
+    params_file.write_text(yaml.safe_dump(params))
+    mns = os.path.join(os.path.dirname(sys.executable), "mns")
+    up = Up([mns, "up", "--run", str(graph_run.path), "--params", str(params_file), "--respawn",
+             "--log-dir", str(tmp / "logs")])
+    ready = up.wait_line(r"all nodes up", 120)
+    if not ready:
+        up.proc.kill()
+        logs = "\n".join(f"--- {n}\n{open(tmp / 'logs' / n).read()[-1500:]}" for n in os.listdir(tmp / "logs"))
+        pytest.fail("mns up did not bring the graph up:\n" + "\n".join(up.lines) + "\n" + logs)
+    up.log_dir = tmp / "logs"
+    yield up
+    if up.proc.poll() is None:             # the last test did not get to stop it
+        up.proc.send_signal(signal.SIGTERM)
+        try:
+            up.proc.wait(30)
+        except subprocess.TimeoutExpired:
+            up.proc.kill()
+    for pid in up.pids().values():         # never leave a node of ours behind
+        if alive(pid):
+            os.kill(pid, signal.SIGKILL)
+
+
+@pytest.fixture
+def client(ros_node, graph_run):
+    c = GraphClient(ros_node, graph_run.encoding().joint_names,
+                    spin_once=lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t))
+    missing = c.wait_connected(30, topics=["/mns/grasp_event", "/stsp/input", "/stsp/code", "/f5/mirror",
+                                           "/stsa/code", "/mns/recognition", "/f5/code", "/joint_states"])
+    assert not missing, f"not connected to the graph: {missing}"
+    return c
+
+
+def logs(graph) -> str:
+    return "\n".join(f"--- {n}\n{open(graph.log_dir / n).read()[-2000:]}" for n in sorted(os.listdir(graph.log_dir)))
+
+
+def grasp(client, graph, grasp, actor, perspective, need, recognitions=()):
+    seq = client.request(grasp, actor, perspective, timeout=30)
+    s = client.wait_done(seq, GRASP_TIMEOUT, need=need, recognitions=recognitions)
+    assert s is not None, f"sequence {seq} did not complete\n{logs(graph)}"
+    return s
+
+
+def ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+# --------------------------------------------------------------------------- the tests
+def test_observed_grasp_final_mirror_equals_the_offline_pipeline(graph, client, graph_run):
+    mind = graph_run.mind()
+    s = grasp(client, graph, SIDE, OTHER, 90, need=("stsp", "mirror", "stsa"), recognitions=("mirror", "stsa"))
+    T = int(s.end.steps)
+    visual = s.visual()
+    assert T >= 5 and visual.shape == (T, 40)
+    assert all(int(m.actor) == OTHER and int(m.perspective) == 90 for m in s.inputs)
+
+    # the offline pipeline on the very visual sequence the camera sent
+    offline = mind.observe(visual)
+    assert list(s.final("mirror").active) == offline.mirror.tolist()
+    assert list(s.final("stsp").active) == offline.stsp.tolist()
+    assert list(s.final("stsa").active) == offline.stsa.tolist()
+    assert s.final_recognition("mirror").grasp == offline.grasp_mirror
+    assert np.allclose(s.final_recognition("mirror").scores, offline.scores_mirror, atol=1e-6)
+    assert s.final_recognition("stsa").grasp == offline.grasp_stsa
+    assert s.final_recognition("mirror").perspective == 90
+
+    # live steps: the STSp code after each step, and BAL's mirror code of it
+    mind.stsp.reset()
+    live_stsp = {c.step: c for c in s.codes["stsp"] if not c.final}
+    live_mirror = {c.step: c for c in s.codes["mirror"] if not c.final}
+    # (a step after END that arrived before the END is shown live and then retracted)
+    assert set(range(T)) <= set(live_stsp) and set(range(T)) <= set(live_mirror)
+    for step, r in enumerate(visual):
+        assert list(live_stsp[step].active) == mind.stsp.step(r).tolist()
+        assert list(live_mirror[step].active) == mind.mirror(np.asarray(live_stsp[step].active))[1].tolist()
+    # stamped with simulation time: the input's, and the final with the END's (last step)
+    input_stamps = sorted({ns(m.header.stamp) for m in s.inputs if m.step < T})
+    assert [ns(live_mirror[k].header.stamp) for k in range(T)] == input_stamps
+    assert ns(s.final("mirror").header.stamp) == ns(s.end.header.stamp) == input_stamps[-1]
+    assert ns(s.start.header.stamp) == input_stamps[0]
+    # F5 encodes only the robot's own grasps
+    assert s.codes["f5"] == []
+
+
+def test_own_grasp_is_encoded_by_f5_as_offline_and_seen_from_four_perspectives(graph, client, graph_run):
+    mind = graph_run.mind()
+    s = grasp(client, graph, POWER, SELF, 0, need=("f5", "stsp", "mirror", "expected"))
+    T = int(s.end.steps)
+    motor = client.motor_sequence(s)
+    assert motor.shape == (T, 16)
+    assert list(s.final("f5").active) == mind.f5.encode(mind.encoding.motor(motor)).tolist()
+    assert list(s.final("expected").active) == mind.expected_visual(np.asarray(s.final("f5").active))[1].tolist()
+    # the camera sends every step in all four perspectives (training material for bags)
+    for p in (0, 90, 180, 270):
+        assert s.visual(p).shape == (T, 40)
+    assert not np.allclose(s.visual(0), s.visual(180))
+    # STSp and the mirror follow the self view (0 deg)
+    assert list(s.final("mirror").active) == mind.observe(s.visual(0)).mirror.tolist()
+
+
+def diagnostics(ros_node, want: dict[str, set[str]], timeout: float, until=None) -> dict[str, dict[str, str]]:
+    """Latest /diagnostics values per node until every node of ``want`` reports its causes
+    (or ``until(latest)`` holds)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    latest: dict[str, dict[str, str]] = {}
+
+    def on(msg):
+        for st in msg.status:
+            latest[st.name.lstrip("/")] = {kv.key: kv.value for kv in st.values}
+
+    sub = ros_node.create_subscription(DiagnosticArray, "/diagnostics", on, 50)
+    deadline = time.monotonic() + timeout
+
+    def complete():
+        if until is not None:
+            return until(latest)
+        return all(all(f"dropped/{c}" in latest.get(n, {}) for c in causes) for n, causes in want.items())
+
+    while time.monotonic() < deadline and not complete():
+        ros_node.executor_for_test.spin_once(timeout_sec=0.05)
+    ros_node.destroy_subscription(sub)
+    return latest
+
+
+def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(graph, client, ros_node, graph_run):
+    from builtin_interfaces.msg import Time
+    from geometry_msgs.msg import Point
+    from mns_msgs.msg import GraspEvent, Keypoints, SparseCode
+    from sensor_msgs.msg import JointState
+
+    from mns_ros.ros.qos import EVENTS, STREAM
+
+    names = list(graph_run.encoding().joint_names)
+    js = lambda n, p: JointState(name=n, position=p)                                   # noqa: E731
+    code = lambda area, r, c, active, seq=7: SparseCode(area=area, rows=r, cols=c, k=len(active),  # noqa: E731
+                                                        active=active, sequence_id=seq, step=0)
+    bad = {   # topic -> (type, [messages]) ; every one malformed in a different way
+        "/joint_states": (JointState, [js(names, [0.0] * 15), js(names, [float("nan")] + [0.0] * 15),
+                                       js([f"x{i}" for i in range(16)], [0.0] * 16)]),
+        "/demonstrator/joint_states": (JointState, [js(names[:3], [0.0] * 3)]),
+        "/arm/command": (JointState, [js(["elbow", "knee"], [0.1, 0.2]), js(["elbow"], [float("inf")]),
+                                      js(["elbow"], [])]),
+        "/demonstrator/arm/command": (JointState, [js(["tail"], [0.0])]),
+        "/arm/keypoints": (Keypoints, [Keypoints(points=[Point()] * 19),
+                                       Keypoints(points=[Point(x=float("nan"))] * 20)]),
+        "/stsp/input": (Keypoints, [Keypoints(retina=[0.0] * 39), Keypoints(retina=[float("nan")] * 40),
+                                    Keypoints(retina=[3.0] * 40)]),
+        "/stsp/code": (SparseCode, [code("STSp", 16, 16, list(range(15)) + [300]), code("F5", 12, 12, list(range(16))),
+                                    code("STSp", 16, 16, list(range(16)), seq=0)]),
+        "/f5/code": (SparseCode, [code("F5", 12, 12, list(range(15)) + [144])]),
+        "/f5/mirror": (SparseCode, [code("F5", 12, 12, list(range(15)) + [200]),
+                                    code("F5", 12, 12, list(range(16)), seq=424_242)]),   # never started
+        "/mns/grasp_event": (GraspEvent, [GraspEvent(phase=GraspEvent.PHASE_END, sequence_id=424_243, steps=3,
+                                                     header=_header(Time(sec=10_000))),
+                                          GraspEvent(phase=GraspEvent.PHASE_START, perspective=45, sequence_id=5)]),
+    }
+    publishers = {}
+    for topic, (msg_type, _) in bad.items():
+        publishers[topic] = ros_node.create_publisher(msg_type, topic, EVENTS if "event" in topic else STREAM)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and not all(p.get_subscription_count() >= 1 for p in publishers.values()):
+        ros_node.executor_for_test.spin_once(timeout_sec=0.05)
+    for topic, (_, msgs) in bad.items():
+        assert publishers[topic].get_subscription_count() >= 1, topic
+        for m in msgs:
+            publishers[topic].publish(m)
+
+    want = {
+        "arm_sim": {"unknown_joint_names", "nan", "wrong_length"},
+        "cacla_motor": {"wrong_length", "nan", "unknown_joint_names"},
+        "f5": {"wrong_length", "nan", "unknown_joint_names", "end_without_start", "bad_event"},
+        "camera": {"wrong_length", "nan", "end_without_start", "bad_event"},
+        "stsp": {"wrong_length", "nan", "out_of_range", "end_without_start", "bad_event"},
+        "bal_pf": {"code_too_large", "wrong_area", "no_sequence"},
+        "stsa": {"code_too_large", "wrong_area", "bad_event", "no_sequence"},
+    }
+    seen = diagnostics(ros_node, want, timeout=30)
+    for node, causes in want.items():
+        got = {k.split("/", 1)[1] for k in seen.get(node, {}) if k.startswith("dropped/") and k != "dropped/total"}
+        assert causes <= got, f"{node}: counted {sorted(got)}, expected at least {sorted(causes)}"
+        assert int(seen[node]["dropped/total"]) >= len(causes)
+    # every node still runs (none was started again) and the graph still works
+    assert not any("exited" in line for line in graph.lines), graph.lines
+    assert all(alive(pid) for pid in graph.pids().values())
+    s = grasp(client, graph, PRECISION, OTHER, 270, need=("mirror",), recognitions=("mirror",))
+    assert list(s.final("mirror").active) == graph_run.mind().observe(s.visual()).mirror.tolist()
+
+
+def _header(stamp):
+    from std_msgs.msg import Header
+    return Header(stamp=stamp)
+
+
+def test_bal_pf_killed_mid_grasp_is_started_again_and_the_graph_carries_on(graph, client, graph_run):
+    before = graph.pids()
+    seq = client.request(POWER, OTHER, 180, timeout=30)
+
+    def mirror_codes() -> int:
+        s = client.sequences.get(seq)
+        return len(s.codes["mirror"]) if s is not None else 0
+
+    assert client.poll(lambda: mirror_codes() >= 2, GRASP_TIMEOUT), "no mirror activity before the kill"
+    os.kill(before["bal_pf"], signal.SIGKILL)
+    m = graph.wait_line(r"node bal_pf exited with status -9; started again: pid (\d+)", 30)
+    assert m, graph.lines
+    assert client.poll(lambda: not client.unmatched(["/f5/mirror"]), 60), "bal_pf did not come back"
+    # ... and hears STSp again (its /diagnostics counts the publishers matched to its inputs)
+    seen = diagnostics(client.node, {}, 30,
+                       until=lambda d: d.get("bal_pf", {}).get("publishers/stsp/code", "0") != "0"
+                       and d["bal_pf"].get("pid") == m[1])
+    assert seen["bal_pf"]["pid"] == m[1], "the new bal_pf does not hear /stsp/code"
+    # the interrupted grasp runs to its end without bal_pf; the next one is seen in full
+    assert client.wait_done(seq, GRASP_TIMEOUT, need=("stsp",)) is not None
+    s = grasp(client, graph, SIDE, OTHER, 0, need=("mirror", "stsa"), recognitions=("mirror", "stsa"))
+    assert list(s.final("mirror").active) == graph_run.mind().observe(s.visual()).mirror.tolist()
+    after = graph.pids()
+    assert after["bal_pf"] == int(m[1]) != before["bal_pf"]
+    assert {n: p for n, p in after.items() if n != "bal_pf"} == {n: p for n, p in before.items() if n != "bal_pf"}
+    assert all(alive(p) for p in after.values())
+
+
+def test_mns_up_stops_every_node_on_sigterm(graph):
+    pids = graph.pids()
+    assert set(pids) == {s.name for s in GRAPH}
+    graph.proc.send_signal(signal.SIGTERM)
+    assert graph.proc.wait(30) == 0
+    assert graph.wait_line(r"mns up: all nodes stopped", 5)
+    assert not [n for n, p in pids.items() if alive(p)]

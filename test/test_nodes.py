@@ -1,0 +1,94 @@
+"""The nodes' pieces without a running graph: a bad parameter or a damaged run stops a node
+at start-up with one line naming it; the camera projects exactly as the dataset was made;
+commands by joint name; the gate starts a new timeline when time goes back."""
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from sensor_msgs.msg import JointState
+
+from mns_ros.nodes.gate import Final, SequenceGate, Step
+
+
+def start(module: str, *params: str) -> subprocess.Popen:
+    argv = [sys.executable, "-m", f"mns_ros.nodes.{module}", "--ros-args"]
+    for p in params:
+        argv += ["-p", p]
+    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_bad_parameters_and_damaged_runs_stop_a_node_naming_what_is_wrong(graph_run, tmp_path):
+    damaged = tmp_path / "damaged"
+    shutil.copytree(graph_run.path, damaged)
+    (damaged / "pf_bal.npz").unlink()
+    run = f"run_dir:={graph_run.path}"
+    cases = [   # (node, parameters, what stderr must say)
+        ("msom", ["area:=V1", run], "parameter 'area' = 'V1': allowed one of F5, STSp"),
+        ("msom", ["image_scale:=0", run], "parameter 'image_scale' is out of range: allowed 1 .. 64"),
+        ("msom", ["end_timeout:=fast", run], "parameter 'end_timeout' must be a floating-point number"),
+        ("bal_pf", ["run_dir:=/nonexistent/run"], "parameter 'run_dir' = '/nonexistent/run': no such directory /nonexistent/run; allowed: "),
+        ("bal_pf", [f"run_dir:={damaged}"], "missing pf_bal.npz (the PF BAL net)"),
+        ("arm_sim", ["real_time_factor:=-1.0"], "parameter 'real_time_factor' is out of range: allowed 0.0 .. 1000.0"),
+        ("cacla_motor", ["policy:=/nonexistent/executive.npz", run], "executive policy /nonexistent/executive.npz"),
+        ("stsa", ["recognize_from:=ears", run], "allowed one of mirror, stsa, both"),
+    ]
+    procs = [(c, start(c[0], *c[1])) for c in cases]       # in parallel: each start imports rclpy
+    for (node, params, says), proc in procs:
+        out, err = proc.communicate(timeout=120)
+        assert proc.returncode == 2, (node, params, err)
+        lines = [line for line in err.splitlines() if line.strip()]
+        assert len(lines) == 1 and "cannot start:" in lines[0] and says in lines[0], (node, params, err)
+        assert "Traceback" not in err
+
+
+def test_camera_projects_as_the_dataset_was_made(graph_run):
+    """A self grasp's keypoints through the camera node's projection equal the run's
+    dataset rows made from the same trajectory (thesis rotation method, same eye, same
+    rescaling) - so the live STSp sees what it was trained on."""
+    from mns_ros.data.generate import perspective_pixels
+    from mns_ros.nodes.camera import eye_of, retina_views
+    from mns_ros.sim import camera as cam
+
+    ds = graph_run.dataset()
+    enc = graph_run.encoding()
+    eye, axis, _ = eye_of(ds.meta)
+    rng = np.random.default_rng(0)
+    points = np.array([-0.25, 0.1, 0.05]) + rng.normal(0, 0.05, (20, 3))     # arm-like points in view
+    views = retina_views(eye, axis, enc, points, 0, 0)
+    expected = cam.rescale(perspective_pixels(points[None], cam.PinholeCamera.eye()), ds.retina_range)[:, 0]
+    assert [p for p, _ in views] == [0, 90, 180, 270]
+    assert np.allclose(np.array([r for _, r in views]), expected, atol=1e-12)
+    # the demonstrator standing at 90 deg shows what the 90 deg rotation of the robot shows
+    other = retina_views(eye, axis, enc, cam.rotate_about_workspace(points, 90), 1, 90)
+    assert other[0][0] == 90 and np.allclose(other[0][1], expected[1], atol=1e-12)
+
+
+def test_commands_by_joint_name():
+    from mns_ros.nodes.arm_sim import command_targets
+    from mns_ros.nodes.convert import BadMessage
+
+    names = ["a", "b", "c"]
+    q = command_targets(JointState(name=["c", "a"], position=[3.0, 1.0]), names, np.zeros(3))
+    assert q.tolist() == [1.0, 0.0, 3.0]
+    for msg, cause in [(JointState(name=["a", "z"], position=[0.0, 0.0]), "unknown_joint_names"),
+                       (JointState(name=["a"], position=[]), "wrong_length"),
+                       (JointState(name=["a"], position=[float("nan")]), "nan")]:
+        with pytest.raises(BadMessage) as e:
+            command_targets(msg, names, np.zeros(3))
+        assert e.value.cause == cause
+
+
+def test_gate_clear_starts_a_new_timeline():
+    g = SequenceGate()
+    g.on_start(1, 100)
+    g.on_input(100, "a")
+    g.clear()
+    assert g.active is None and g.last_input_ns == -1
+    # the same id and earlier stamps are welcome after the reset (a bag played again)
+    acts = g.on_start(1, 10) + g.on_input(10, "x") + g.on_end(1, 10, 1)
+    assert [a.payload for a in acts if isinstance(a, Step)] == ["x"]
+    assert [a for a in acts if isinstance(a, Final)][0].payloads == ("x",)
