@@ -77,22 +77,7 @@ def ros_node():
 
 @pytest.fixture(scope="session")
 def graph_run(tmp_path_factory):
-    """A small trained run the graph's nodes can load, made in a few seconds: the body's
-    scene and camera generate 2 grasps per type with an UNTRAINED executive policy (fixed
-    seed; the graph tests need a scene that moves, not skill), levels 2-4 train for a few
-    epochs, and the policy is stored in the run (cacla_motor loads run_dir/executive.npz)."""
-    from mns_ros.data.generate import generate
-    from mns_ros.motor.executive import ExecutivePolicy, new_networks
-    from mns_ros.pipeline import profiles
-    from mns_ros.pipeline.train import train_run
-
-    policy = ExecutivePolicy(*new_networks(0))
-    ds = generate(policy, instances=2, seed=0)
-    tiny = ["f5.epochs=30", "stsp.epochs=30", "bal.nets=2", "bal.phase1_epochs=400",
-            "bal.phase2_epochs=200", "bal.measure_every=100", "stsa.epochs=8", "split.successful_only=false"]
-    run = train_run(ds, tmp_path_factory.mktemp("graph_run") / "run",
-                    profiles.override(profiles.get("quick"), tiny), 0, command="pytest (graph_run fixture)",
-                    source={"kind": "generated", "policy": "untrained, seed 0"}, profile="quick",
-                    progress=False, report=False)
-    policy.save(str(run.file("executive.npz")))
-    return run
+    """A small trained run the graph's nodes load, made in a few seconds
+    (mns_ros.pipeline.plumbing: an untrained arm moves, the maps train a few epochs)."""
+    from mns_ros.pipeline.plumbing import plumbing_run
+    return plumbing_run(tmp_path_factory.mktemp("graph_run") / "run")

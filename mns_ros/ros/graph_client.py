@@ -123,10 +123,11 @@ class GraphClient:
             s.result = msg
         self._notify("event", msg)
 
-    def motor_sequence(self, s: Sequence) -> np.ndarray:
+    def motor_sequence(self, s: Sequence, upto_ns: int | None = None) -> np.ndarray:
         """(T, 16) joint angles (radians) of the acting arm at the sequence's steps: the
-        joint states stamped within [START, END]."""
-        t0, t1 = _ns(s.start.header.stamp), _ns(s.end.header.stamp)
+        joint states stamped within [START, END] (or [START, upto_ns])."""
+        t0 = _ns(s.start.header.stamp)
+        t1 = upto_ns if upto_ns is not None else _ns(s.end.header.stamp)
         return np.array([q for t, q in self._joints[s.actor] if t0 <= t <= t1])
 
     def _on_joints(self, actor: int, msg) -> None:

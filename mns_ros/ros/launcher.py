@@ -79,3 +79,30 @@ class GraphProcesses:
         for c in reversed(self.children):
             if names is None or c.spec.name in names:
                 stop(c.proc)
+
+
+class GraphStartError(RuntimeError):
+    """The graph did not come up: a node exited or did not appear in time."""
+
+
+def others_running(node, specs: Sequence[NodeSpec]) -> list[str]:
+    """Names of ``specs`` already in the ROS graph (another graph on this domain)."""
+    seen = set(node.get_node_names())
+    return [s.name for s in specs if s.name in seen]
+
+
+def start_and_wait(graph: GraphProcesses, node, timeout: float) -> None:
+    """Start every node of ``graph`` and wait until all are in the ROS graph (seen through
+    ``node``); GraphStartError naming the node and its last log line otherwise. The caller
+    stops the graph (``graph.stop()``) in every case."""
+    graph.start()
+    missing = graph.wait_ready(node, timeout)
+    dead = graph.dead()
+    if dead:
+        c = dead[0]
+        last = c.tail(3).strip().splitlines()
+        raise GraphStartError(f"node {c.spec.name} exited with status {c.proc.returncode}: "
+                              f"{last[-1] if last else 'no output'} (log: {c.log_path})")
+    if missing:
+        raise GraphStartError(f"nodes not in the graph after {timeout:g} s: {', '.join(missing)} "
+                              f"(logs in {graph.log_dir})")
