@@ -40,6 +40,10 @@ _REACH = np.array([-60, 40, 20, 70, 0, -20, 0]) * _DEG          # arm, object at
 # object of nominal size; a bigger object closes the fingers less.
 _WRIST = {0: np.array([0, -30, 0]) * _DEG, 1: np.array([-45, -10, 10]) * _DEG,
           2: np.array([20, -50, -10]) * _DEG}
+# How each grasp type approaches its object (shoulder pitch, roll, yaw, elbow): a power
+# grasp comes from above, a side grasp from the side, a precision grasp low and close.
+_APPROACH = {0: np.array([-15, 0, 0, 0]) * _DEG, 1: np.array([0, 15, 20, -10]) * _DEG,
+             2: np.array([10, -5, -10, 20]) * _DEG}
 _HAND = {0: np.array([15, 60, 40, 60, 70, 70, 70, 70, 100]) * _DEG,     # power: all wrap
          1: np.array([5, 15, 70, 40, 50, 40, 50, 40, 70]) * _DEG,       # side: thumb on index
          2: np.array([30, 75, 45, 35, 45, 30, 25, 20, 110]) * _DEG}     # precision: pinch
@@ -115,6 +119,7 @@ def joint_trajectory(grasp: int, offset: np.ndarray, size: float, steps: int, re
     hand to the grasp type's posture scaled by object size (1 = nominal)."""
     t = np.linspace(0.0, 1.0, steps)
     arm_goal = _REACH + _REACH_GAIN @ offset
+    arm_goal[:4] += _APPROACH[grasp]
     arm_goal[4:7] += _WRIST[grasp]
     hand_goal = _HAND[grasp] * np.clip(1.25 - 0.25 * size, 0.6, 1.2)
     reach = _min_jerk(t / reach_end)[:, None]

@@ -20,6 +20,10 @@ Initial weights: N(0, sigma) with sigma = 1/sqrt(n_I + 1) (thesis 5.2). The thes
 n_I "the input data dimension"; ``init="fan_in"`` (default) reads it as the number of
 sending units of each matrix (n_x for W_IH, n_h for W_HO and W_HI, n_y for W_OH),
 ``init="input"`` as n_x for all four. Both are documented in docs/NEURAL_CORE.md.
+The thesis writes the normal distribution as N(0; 1/sqrt(n_I + 1)), which may also give
+the variance (the common N(mu; sigma^2) notation): ``init="fan_in_var"`` and
+``"input_var"`` draw with variance 1/sqrt(n_I + 1), i.e. sigma = (n_I + 1)^(-1/4) (about
+0.25 instead of 0.06 for n_I = 256; docs/MIND.md measures the difference on robot codes).
 
 Variant (named, off by default): ``lam_hidden`` gives the weights into the hidden layer
 (W_IH, W_OH) their own learning rate, as in the two-learning-rate BAL of Csiba and Farkas
@@ -38,7 +42,7 @@ from .io import ModelFileError, load_npz, save_npz
 KIND = "bal"
 VERSION = 1
 MEASURES = ("mse_F", "mse_B", "pat_succ_F", "pat_succ_B", "bit_succ_F", "bit_succ_B")
-INITS = ("fan_in", "input")
+INITS = ("fan_in", "input", "fan_in_var", "input_var")
 
 
 def _sigmoid(v):
@@ -71,8 +75,9 @@ class BAL:
         n = self.n_nets
 
         def draw(n_in, n_out):
-            fan = n_in if init == "fan_in" else self.n_x
-            return self.rng.normal(0.0, 1.0 / np.sqrt(fan + 1.0), (n, n_in + 1, n_out))
+            fan = n_in if init.startswith("fan_in") else self.n_x
+            sigma = (fan + 1.0) ** (-0.25 if init.endswith("_var") else -0.5)
+            return self.rng.normal(0.0, sigma, (n, n_in + 1, n_out))
 
         self.W_IH = draw(self.n_x, self.n_h)
         self.W_HO = draw(self.n_h, self.n_y)
