@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     from ..models.io import ModelFileError
     from ..pipeline import profiles
     from ..pipeline.sources import SourceError, load_source
-    from ..pipeline.train import TrainError, command_line, train_run
+    from ..pipeline.train import TrainError, command_line, prepare_out, train_run
 
     try:
         params = profiles.override(profiles.get(args.profile), args.overrides)
@@ -49,11 +49,19 @@ def run(args: argparse.Namespace) -> int:
     log = (lambda msg: None) if args.quiet else (lambda msg: print(f"mns train: {msg}", file=sys.stderr, flush=True))
     out = Path(args.out)
     try:
-        dataset, source = load_source(args.dataset, args.csv, out=out, profile=args.profile, seed=args.seed,
-                                      progress=not args.quiet, log=log, force=args.force)
+        level1 = args.dataset is None and args.csv is None
+        if level1:                          # level 1 writes into the run directory first
+            from ..pipeline.level1 import Level1Unavailable, require
+            try:
+                require()
+            except Level1Unavailable as exc:
+                raise CliError(str(exc)) from None
+            prepare_out(out, args.force)
+        dataset, source = load_source(args.dataset, args.csv, out=out, params=params, seed=args.seed,
+                                      progress=not args.quiet, log=log)
         rd = train_run(dataset, out, params, args.seed, command=command_line(), source=source,
-                       profile=args.profile, force=args.force, progress=not args.quiet, log=log,
-                       report=not args.no_report)
+                       profile=args.profile, progress=not args.quiet, log=log,
+                       report=not args.no_report, prepared=level1, force=args.force)
     except (ModelFileError, SourceError, TrainError) as exc:
         raise CliError(str(exc)) from None
     m = rd.metrics()

@@ -208,6 +208,7 @@ def evaluate_mind(mind: Mind, ds, train: np.ndarray, test: np.ndarray, codes: Co
     out["mirror"]["binarisation"] = f"k-WTA of x^B, k = {mind.f5.k} (pat_succ/bit_succ: x^B against the motor code by the correct half of [0, 1])"
     out["mirror"]["readout"] = "grasp type of the training motor code sharing the most active units with the mirror code"
     out["stsa"]["motor_input"] = mind.stsa_motor if mind.stsa_uses_motor else "none"
+    out["stsa"]["motor_weight"] = mind.stsa_motor_weight
     out["stsa"]["readout"] = "argmax of the summed training grasp histograms of the active STSa units"
     return out
 

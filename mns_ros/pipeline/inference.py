@@ -243,7 +243,8 @@ class Mind:
     the STSa map with its k, the read-out and the input encoding."""
 
     def __init__(self, f5: AreaCoder, stsp: AreaCoder, pf: BAL, stsa: STSa, k_stsa: int,
-                 readout: Readout, encoding: Encoding, stsa_motor: str = "mirror"):
+                 readout: Readout, encoding: Encoding, stsa_motor: str = "mirror",
+                 stsa_motor_weight: float = 1.0):
         if pf.n_nets != 1:
             raise ValueError(f"pf: the live graph runs one BAL net, got {pf.n_nets}")
         if (pf.n_x, pf.n_y) != (f5.n_units, stsp.n_units):
@@ -261,6 +262,9 @@ class Mind:
         self.readout = readout
         self.encoding = encoding
         self.stsa_motor = stsa_motor
+        if not np.isfinite(stsa_motor_weight) or stsa_motor_weight <= 0:
+            raise ValueError(f"stsa_motor_weight: expected a positive number, got {stsa_motor_weight!r}")
+        self.stsa_motor_weight = float(stsa_motor_weight)
 
     @property
     def stsa_uses_motor(self) -> bool:
@@ -280,14 +284,15 @@ class Mind:
         return y_F, top_k(y_F, self.stsp.k)
 
     def stsa_input(self, stsp_active, f5_active=None) -> np.ndarray:
-        """The STSa input: the STSp code followed by the F5 code (thesis 5.1.4); the F5
-        part is left out for a map trained without motor input."""
+        """The STSa input: the STSp code followed by the F5 code (thesis 5.1.4), the latter
+        scaled by ``stsa_motor_weight`` (1: plain concatenation); the F5 part is left out
+        for a map trained without motor input."""
         x = bits(stsp_active, self.stsp.n_units)
         if not self.stsa_uses_motor:
             return x
         if f5_active is None:
             raise ValueError("f5_active: this STSa map takes the F5 code as well")
-        return np.concatenate([x, bits(f5_active, self.f5.n_units)])
+        return np.concatenate([x, self.stsa_motor_weight * bits(f5_active, self.f5.n_units)])
 
     def stsa(self, stsp_active, f5_active=None) -> tuple[np.ndarray, np.ndarray]:
         """(a (N,) of eq. 5.1, STSa code (k,)) for an STSp code and the F5 code (mirror

@@ -25,6 +25,7 @@ from typing import Any
 PROFILES: dict[str, dict[str, Any]] = {}
 
 PROFILES["thesis"] = {
+    "level1.instances": 19, "level1.reach_episodes": 0, "level1.grasp_episodes": 0,
     "split.test_fraction": 0.25,
     "split.successful_only": True,
     "f5.rows": 12, "f5.cols": 12, "f5.alpha": 0.3, "f5.beta": 0.5, "f5.gamma": 0.02,
@@ -35,10 +36,11 @@ PROFILES["thesis"] = {
     "bal.phase2_epochs": 3600, "bal.init": "fan_in_var", "bal.measure_every": 10, "bal.prune": False,
     "stsa.rows": 12, "stsa.cols": 12, "stsa.alpha": 0.1, "stsa.alpha_lat": 0.5, "stsa.lam": 0.01,
     "stsa.epochs": 100, "stsa.sigma_start": 6.0, "stsa.sigma_end": 0.5, "stsa.k": 16,
-    "stsa.normalize": "sum", "stsa.a_b": "receiving", "stsa.motor": "mirror",
+    "stsa.normalize": "sum", "stsa.a_b": "receiving", "stsa.motor": "mirror", "stsa.motor_weight": 1.0,
 }
 
 PROFILES["quick"] = dict(PROFILES["thesis"], **{
+    "level1.instances": 20,
     "f5.epochs": 100, "stsp.epochs": 100,
     "bal.nets": 8, "bal.phase1_epochs": 600, "bal.phase2_epochs": 1200,
     "stsa.epochs": 40,
@@ -98,6 +100,9 @@ def validate(params: dict[str, Any]) -> None:
         if not ok:
             raise ValueError(f"{name}: expected {what}, got {params[name]!r}")
 
+    need("level1.instances", params["level1.instances"] >= 1, "a positive integer")
+    for key in ("level1.reach_episodes", "level1.grasp_episodes"):
+        need(key, params[key] >= 0, "an integer >= 0 (0: the body's default)")
     need("split.test_fraction", 0.0 <= params["split.test_fraction"] < 1.0, "a number in [0, 1)")
     for area in ("f5", "stsp", "stsa"):
         for key in ("rows", "cols", "epochs", "k"):
@@ -107,5 +112,6 @@ def validate(params: dict[str, Any]) -> None:
     for key in ("bal.n_h", "bal.nets", "bal.phase1_epochs", "bal.phase2_epochs", "bal.measure_every"):
         need(key, params[key] >= 1, "a positive integer")
     need("bal.lam", params["bal.lam"] > 0, "a positive number")
+    need("stsa.motor_weight", params["stsa.motor_weight"] > 0, "a positive number")
     for name, allowed in CHOICES.items():
         need(name, params[name] in allowed, f"one of {', '.join(allowed)}")

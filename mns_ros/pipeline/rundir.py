@@ -206,7 +206,8 @@ class RunDir:
         stsa = self.stsa()
         try:
             return Mind(f5, stsp, self.pf(), stsa, self._k_of(stsa, "stsa_som.npz"), self.readout(),
-                        self.encoding(), stsa.meta.get("motor", "mirror"))
+                        self.encoding(), stsa.meta.get("motor", "mirror"),
+                        float(stsa.meta.get("motor_weight", 1.0)))
         except ValueError as exc:
             if isinstance(exc, RunDirError):
                 raise

@@ -48,20 +48,23 @@ def from_csv(path: str) -> tuple[GraspDataset, dict[str, Any]]:
                           "`mns dataset import` format); pass --dataset FILE") from None
     try:
         ds = csv_io.import_csv(str(p))
-    except (ValueError, OSError) as exc:
+    except csv_io.CsvFormatError as exc:          # names file and line already
+        raise SourceError(f"--csv {exc}") from None
+    except (ValueError, OSError) as exc:          # the dataset container's own checks
         raise SourceError(f"--csv {path}: {exc}") from None
     return ds, {"kind": "csv", "path": os.path.abspath(p), "sha256": dir_sha256(p)}
 
 
-def load_source(dataset: str | None, csv: str | None, *, out: Path, profile: str, seed: int,
-                progress: bool, log: Callable[[str], None], force: bool) -> tuple[GraspDataset, dict]:
-    """(dataset, source description for run.json)."""
+def load_source(dataset: str | None, csv: str | None, *, out: Path, params: dict[str, Any], seed: int,
+                progress: bool, log: Callable[[str], None]) -> tuple[GraspDataset, dict]:
+    """(dataset, source description for run.json). Without a file or CSV directory, level
+    1 runs into ``out`` (which must have been prepared: mns_ros.pipeline.train.prepare_out)."""
     if dataset is not None:
         return from_file(dataset)
     if csv is not None:
         return from_csv(csv)
     from .level1 import Level1Unavailable, generate_dataset
     try:
-        return generate_dataset(out=out, profile=profile, seed=seed, progress=progress, log=log, force=force)
+        return generate_dataset(out=out, params=params, seed=seed, progress=progress, log=log)
     except Level1Unavailable as exc:
         raise SourceError(str(exc)) from None

@@ -77,7 +77,8 @@ def prepare_out(out: Path, force: bool) -> None:
             raise TrainError(f"--out {out}: not empty and not a run directory; refusing to overwrite it")
         for name in FILES:
             (out / name).unlink(missing_ok=True)
-        shutil.rmtree(out / "report", ignore_errors=True)
+        for sub in ("report", "level1"):
+            shutil.rmtree(out / sub, ignore_errors=True)
     out.mkdir(parents=True, exist_ok=True)
 
 
@@ -188,14 +189,17 @@ def _mirror_over_nets(bal: BAL, codes: Codes, rows: np.ndarray, readout: Readout
 def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, Any], seed: int, *,
               command: str, source: dict[str, Any], profile: str, force: bool = False,
               progress: bool = True, log: Callable[[str], None] | None = None,
-              report: bool = True) -> RunDir:
+              report: bool = True, prepared: bool = False) -> RunDir:
     """Train levels 2-4 on ``dataset`` into the run directory ``out`` (see the module
     docstring); returns the RunDir. ``source`` describes where the dataset came from (kind,
-    path, sha256), ``command`` the exact command line; both go into run.json."""
+    path, sha256), ``command`` the exact command line; both go into run.json.
+    ``prepared``: ``out`` was already made ready with :func:`prepare_out` (level 1 wrote
+    into it)."""
     say = log or (lambda msg: None)
     profiles.validate(params)
     out = Path(out)
-    prepare_out(out, force)
+    if not prepared:
+        prepare_out(out, force)
     t_start = time.perf_counter()
     durations: dict[str, float] = {}
     seeds = _seeds(seed)
@@ -295,10 +299,10 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
     stsa = STSa(P["stsa.rows"], P["stsa.cols"], dim, alpha=P["stsa.alpha"], alpha_lat=P["stsa.alpha_lat"],
                 lam=P["stsa.lam"], sigma_start=P["stsa.sigma_start"], sigma_end=P["stsa.sigma_end"],
                 a_b=P["stsa.a_b"], normalize=P["stsa.normalize"], seed=seeds["stsa"])
-    stsa.meta = {"k": P["stsa.k"], "motor": motor_in}
+    stsa.meta = {"k": P["stsa.k"], "motor": motor_in, "motor_weight": P["stsa.motor_weight"]}
     dummy = Readout(Xall[train].astype(np.uint8), ds.grasp[train], np.zeros((stsa.n_units, len(GRASPS))),
                     np.zeros((stsa.n_units, len(PERSPECTIVES))))
-    mind = Mind(f5, stsp, pf, stsa, P["stsa.k"], dummy, encoding, motor_in)
+    mind = Mind(f5, stsp, pf, stsa, P["stsa.k"], dummy, encoding, motor_in, P["stsa.motor_weight"])
     inputs = []
     for i in train:
         for p in range(len(PERSPECTIVES)):
