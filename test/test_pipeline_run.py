@@ -14,6 +14,7 @@ import pytest
 
 from mns_ros.data.synthetic import synthetic_dataset
 from mns_ros.pipeline import profiles
+from mns_ros.pipeline.evaluate import Codes
 from mns_ros.pipeline.rundir import FILES, RunDir, RunDirError
 from mns_ros.pipeline.train import train_run
 
@@ -93,9 +94,13 @@ def test_metrics_have_the_issue_json_shape_with_values_in_range(run):
 
 def test_what_was_learned_matters(run):
     m = run.metrics()
-    # BAL phase 1 learned the visual -> motor direction far beyond its start (0)
-    assert m["bal"]["phase1"]["B"]["pat_succ"]["mean"] >= 0.5
-    assert m["bal"]["phase1"]["B"]["bit_succ"]["mean"] > 0.97
+    # BAL on the pruned pairs (thesis 5.3.1: distinct motor and view codes) learns phase 1
+    # without error in both directions, and phase 2 in the visual -> motor direction
+    rows = run.curves()["__meta__"]["bal_rows"]
+    c = Codes(run.mind(), run.dataset())
+    assert len({tuple(x) for x in c.motor[rows]}) == len(rows) == m["bal"]["train_instances"]["phase1"]
+    assert m["bal"]["phase1"]["F"]["pat_succ"]["mean"] == 1.0 and m["bal"]["phase1"]["B"]["pat_succ"]["mean"] == 1.0
+    assert m["bal"]["phase2"]["B"]["pat_succ"]["mean"] >= 0.9
     # STSp is view-dependent (thesis 5.3.1): views of one grasp from the same perspective
     # share far more code units than views from other perspectives
     o = m["stsa"]["train"]["overlap_stsp"]

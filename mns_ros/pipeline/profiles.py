@@ -33,7 +33,7 @@ PROFILES["thesis"] = {
     "stsp.rows": 16, "stsp.cols": 16, "stsp.alpha": 0.3, "stsp.beta": 0.7, "stsp.gamma": 0.1,
     "stsp.epochs": 300, "stsp.sigma_start": 8.0, "stsp.sigma_end": 0.5, "stsp.k": 16,
     "bal.n_h": 240, "bal.lam": 0.2, "bal.nets": 50, "bal.phase1_epochs": 1200,
-    "bal.phase2_epochs": 3600, "bal.init": "fan_in_var", "bal.measure_every": 10, "bal.prune": False,
+    "bal.phase2_epochs": 3600, "bal.init": "fan_in_var", "bal.measure_every": 10, "bal.prune": "thesis",
     "stsa.rows": 12, "stsa.cols": 12, "stsa.alpha": 0.1, "stsa.alpha_lat": 0.5, "stsa.lam": 0.01,
     "stsa.epochs": 100, "stsa.sigma_start": 6.0, "stsa.sigma_end": 0.5, "stsa.k": 16,
     "stsa.normalize": "sum", "stsa.a_b": "receiving", "stsa.motor": "mirror", "stsa.motor_weight": 1.0,
@@ -47,7 +47,8 @@ PROFILES["quick"] = dict(PROFILES["thesis"], **{
 })
 
 CHOICES = {"stsa.normalize": ("none", "sum"), "stsa.a_b": ("receiving", "winner"),
-           "stsa.motor": ("mirror", "motor", "none"), "bal.init": ("fan_in", "input", "fan_in_var", "input_var")}
+           "stsa.motor": ("mirror", "motor", "none"), "bal.init": ("fan_in", "input", "fan_in_var", "input_var"),
+           "bal.prune": ("none", "thesis", "phase1")}
 
 
 def get(name: str) -> dict[str, Any]:

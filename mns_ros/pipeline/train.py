@@ -262,9 +262,12 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
     t0 = time.perf_counter()
     bal = BAL(f5.n_units, P["bal.n_h"], stsp.n_units, n_nets=P["bal.nets"], lam=P["bal.lam"],
               seed=seeds["bal"], init=P["bal.init"])
-    bal_rows = prune_pairs(motor_codes, visual_codes, train) if P["bal.prune"] else train
-    if P["bal.prune"]:
-        say(f"level 3: pruning as in thesis 5.3.1 keeps {len(bal_rows)} of {len(train)} train instances for BAL")
+    prune = P["bal.prune"]
+    bal_rows = prune_pairs(motor_codes, visual_codes, train) if prune != "none" else train
+    bal_rows2 = bal_rows if prune == "thesis" else train
+    if prune != "none":
+        say(f"level 3: pruning as in thesis 5.3.1 keeps {len(bal_rows)} of {len(train)} train instances "
+            f"for phase {'1 and 2' if prune == 'thesis' else '1'}")
     X1, Y1 = pairs(bal_rows, 1)
     say(f"level 3: BAL {bal.n_x}-{bal.n_h}-{bal.n_y} x{bal.n_nets} nets, phase 1 on {len(X1)} "
         f"(motor, self-view) pairs, {P['bal.phase1_epochs']} epochs")
@@ -273,7 +276,7 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
     if len(test):
         ev["phase1"]["heldout"] = bal.evaluate(*pairs(test, 1))
     phase1_match = {"yF": bal.forward(X1)[1] > 0.5, "xB": bal.backward(Y1)[1] > 0.5}
-    X2, Y2 = pairs(bal_rows, 2)
+    X2, Y2 = pairs(bal_rows2, 2)
     say(f"level 3: BAL phase 2 on {len(X2)} (motor, view) pairs (1:{len(PERSPECTIVES)}), "
         f"{P['bal.phase2_epochs']} epochs")
     h2 = train_bal_measured(bal, X2, Y2, P["bal.phase2_epochs"], P["bal.measure_every"], progress, "BAL phase 2")
@@ -353,8 +356,8 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
                        "instances": int(len(ds)), "train": int(len(train)), "heldout": int(len(test))}}
     metrics.update(evaluate_mind(mind, ds, train, test, codes))
     bal_stats: dict[str, Any] = {"nets": bal.n_nets, "live_net": live, "selection": SELECTION,
-                                 "lam": bal.lam, "n_h": bal.n_h, "pruned": bool(P["bal.prune"]),
-                                 "train_instances": int(len(bal_rows))}
+                                 "lam": bal.lam, "n_h": bal.n_h, "prune": prune,
+                                 "train_instances": {"phase1": int(len(bal_rows)), "phase2": int(len(bal_rows2))}}
     for ph in ("phase1", "phase2"):
         entry = assoc_stats(ev[ph]["train"])
         entry["epochs"] = P[f"bal.{ph}_epochs"]
