@@ -74,3 +74,25 @@ def test_bad_invocations_are_one_line_errors(mns, dataset_file, tmp_path):
 def test_without_a_dataset_level_1_is_asked_of_the_body(mns, tmp_path):
     proc = mns("train", "--out", str(tmp_path / "r"))
     one_line_error(proc, "level 1")
+
+
+def test_levels_2_to_4_train_from_an_imported_csv_dataset_alone(mns, tmp_path):
+    """A dataset that exists only as CSV files (mns dataset export/import, the body's one
+    CSV format) trains a run whose dataset equals the CSV's content."""
+    csv_io = pytest.importorskip("mns_ros.data.csv_io", reason="the body's CSV format (mns_ros.data.csv_io) "
+                                 "is not in this build yet")
+    ds = synthetic_dataset(6, seed=0, spread=2.0)
+    csv_io.export_csv(ds, str(tmp_path / "csv"))
+    out = tmp_path / "run"
+    proc = mns("train", "--csv", str(tmp_path / "csv"), "--out", str(out), "--quiet", "--no-report", *SET,
+               timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    man = json.loads((out / "run.json").read_text())
+    assert man["dataset"]["kind"] == "csv" and len(man["dataset"]["sha256"]) == 64
+    from mns_ros.pipeline.rundir import RunDir
+    got = RunDir(out).validate().dataset()
+    assert len(got) == len(ds)
+    for a, b in zip(got.motor, ds.motor):
+        np.testing.assert_array_equal(a, b)
+    (tmp_path / "csv" / "motor.csv").write_text("sequence,grasp\n")
+    one_line_error(mns("train", "--csv", str(tmp_path / "csv"), "--out", str(tmp_path / "r2")), "motor.csv")

@@ -193,3 +193,26 @@ def synthetic_dataset(n_per_grasp: int = 12, seed: int = 0, steps: tuple[int, in
                         {"source": "synthetic", "generator": "mns_ros.data.synthetic",
                          "seed": int(seed), "n_per_grasp": int(n_per_grasp), "spread": float(spread),
                          "note": "procedural toy arm, not robot data"})
+
+
+def main(argv=None) -> int:
+    """``python -m mns_ros.data.synthetic --out FILE [--per-grasp N] [--seed S] [--spread X]``"""
+    import argparse
+    p = argparse.ArgumentParser(prog="python -m mns_ros.data.synthetic",
+                                description="Write a SYNTHETIC grasp-like GraspDataset (a toy arm, not robot data).")
+    p.add_argument("--out", required=True, metavar="FILE")
+    p.add_argument("--per-grasp", type=int, default=20, metavar="N", help="instances per grasp type (default 20)")
+    p.add_argument("--seed", type=int, default=0, metavar="S")
+    p.add_argument("--spread", type=float, default=1.0, metavar="X", help="instance variation scale (default 1)")
+    a = p.parse_args(argv)
+    try:
+        ds = synthetic_dataset(a.per_grasp, a.seed, spread=a.spread)
+    except ValueError as exc:
+        p.error(str(exc))
+    ds.save(a.out)
+    print(f"wrote {a.out}: {len(ds)} SYNTHETIC instances, steps {ds.lengths.min()}-{ds.lengths.max()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
