@@ -160,8 +160,17 @@ def test_missing_file_is_named(copy, name):
 
 
 def test_damaged_files_are_named(copy):
+    good = copy.file("stsp_msom.npz").read_bytes()
     copy.file("stsp_msom.npz").write_bytes(b"garbage")
-    with pytest.raises(RunDirError, match="damaged stsp_msom.npz"):
+    with pytest.raises(RunDirError, match="stsp_msom.npz .* changed or damaged since training"):
+        copy.validate()
+    with pytest.raises(RunDirError, match="damaged stsp_msom.npz"):      # what a loader says
+        copy.stsp()
+    copy.file("stsp_msom.npz").write_bytes(good)
+    m = copy.metrics()
+    m["codes"]["unique_motor_fraction"] = 1.0
+    copy.file("metrics.json").write_text(json.dumps(m))
+    with pytest.raises(RunDirError, match="metrics.json .* changed"):
         copy.validate()
 
 
@@ -181,5 +190,7 @@ def test_incomplete_and_inconsistent_runs(copy, tmp_path):
 def test_parts_that_do_not_fit_are_reported(copy, tmp_path):
     other = train_tiny(tmp_path / "small", 1, False, None, "f5.rows=6", "f5.cols=6")
     shutil.copy(other.file("pf_bal.npz"), copy.file("pf_bal.npz"))
-    with pytest.raises(RunDirError, match="do not fit together.*BAL is 36-240-256"):
+    with pytest.raises(RunDirError, match="pf_bal.npz .* changed"):
         copy.validate()
+    with pytest.raises(RunDirError, match="do not fit together.*BAL is 36-240-256"):
+        copy.mind()

@@ -112,6 +112,9 @@ class RunDir:
         if m.get("status") != "complete":
             raise RunDirError(f"{self.path}: the run did not complete (status {m.get('status')!r}); "
                               f"train it again")
+        for name in FILES:
+            self._need(name)
+        self.check_files(m)
         enc = self.encoding()
         ds = self.dataset()
         if ds.joint_names != enc.joint_names or not np.allclose(ds.joint_range, enc.joint_range) \
@@ -126,6 +129,18 @@ class RunDir:
         self.curves()
         self.metrics()
         return self
+
+    def check_files(self, manifest: dict | None = None) -> None:
+        """Every file listed in run.json still has the sha256 it had when the run was
+        written; RunDirError naming the first that does not (changed or damaged)."""
+        import hashlib
+        m = manifest if manifest is not None else self.manifest()
+        for name, digest in (m.get("files") or {}).items():
+            p = self._need(name)
+            h = hashlib.sha256(p.read_bytes()).hexdigest()
+            if h != digest:
+                raise RunDirError(f"{self.path}: {name} ({FILES.get(name, name)}) was changed or damaged since "
+                                  f"training (sha256 differs from run.json)")
 
     # ------------------------------------------------------------------ loaders
     def manifest(self) -> dict[str, Any]:
