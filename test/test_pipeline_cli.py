@@ -96,3 +96,73 @@ def test_levels_2_to_4_train_from_an_imported_csv_dataset_alone(mns, tmp_path):
         np.testing.assert_array_equal(a, b)
     (tmp_path / "csv" / "motor.csv").write_text("sequence,grasp\n")
     one_line_error(mns("train", "--csv", str(tmp_path / "csv"), "--out", str(tmp_path / "r2")), "motor.csv")
+
+
+def _write_grasp_bag(path, ds, encoding):
+    """The robot's grasps of ``ds`` as the live graph publishes them (GraspEvent START, per
+    step JointState in radians and four Keypoints with retina values, GraspEvent END)."""
+    from builtin_interfaces.msg import Time
+    from mns_msgs.msg import GraspEvent, Keypoints
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Header
+
+    from mns_ros.bags.writer import BagWriter
+    from mns_ros.ros.introspect import type_string
+
+    lo, hi = encoding.joint_range[:, 0], encoding.joint_range[:, 1]
+    w = BagWriter(path).open()
+    t = 1_000_000_000
+
+    def put(topic, msg):
+        if topic not in w.connections:
+            w.add_topic(topic, type_string(type(msg)))
+        w.write(topic, t, serialize_message(msg))
+
+    def stamp():
+        return Header(stamp=Time(sec=t // 1_000_000_000, nanosec=t % 1_000_000_000))
+
+    for i in range(len(ds)):
+        seq = i + 1
+        ev = dict(grasp=int(ds.grasp[i]), actor=GraspEvent.ACTOR_SELF, perspective=0, sequence_id=seq)
+        put("/mns/grasp_event", GraspEvent(header=stamp(), phase=GraspEvent.PHASE_START, steps=0, success=False, **ev))
+        t += 1_000_000
+        for s, m in enumerate(ds.motor[i]):
+            q = (m.astype(np.float64) + 1) / 2 * (hi - lo) + lo
+            put("/joint_states", JointState(header=stamp(), name=list(encoding.joint_names), position=q.tolist()))
+            for k, p in enumerate((0, 90, 180, 270)):
+                put("/stsp/input", Keypoints(header=stamp(), actor=Keypoints.ACTOR_SELF, perspective=p,
+                                             sequence_id=seq, step=s, retina=ds.visual[i][k][s].tolist()))
+            t += 40_000_000
+        put("/mns/grasp_event", GraspEvent(header=stamp(), phase=GraspEvent.PHASE_END, steps=len(ds.motor[i]),
+                                           success=True, **ev))
+        t += 40_000_000
+    w.close()
+
+
+def test_train_from_bags_of_own_grasps(mns, dataset_file, tmp_path):
+    """mns train --from-bag: the recorded grasps become the run's dataset, rescaled with the
+    encoding of the run the graph used."""
+    from mns_ros.data.dataset import GraspDataset
+    from mns_ros.pipeline.inference import Encoding
+    from mns_ros.pipeline.rundir import RunDir
+
+    ds = GraspDataset.load(str(dataset_file))
+    enc_run = tmp_path / "enc"
+    enc_run.mkdir()
+    (enc_run / "encoding.json").write_text(json.dumps(Encoding.from_dataset(ds).to_json()))
+    _write_grasp_bag(tmp_path / "bag", ds, Encoding.from_dataset(ds))
+    out = tmp_path / "run"
+    proc = mns("train", "--from-bag", str(tmp_path / "bag"), "--encoding", str(enc_run), "--out", str(out),
+               "--quiet", "--no-report", *SET, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    run = RunDir(out).validate()
+    assert run.manifest()["dataset"]["kind"] == "bags"
+    got = run.dataset()
+    assert list(got.grasp) == list(ds.grasp)
+    for a, b in zip(got.motor, ds.motor):
+        np.testing.assert_allclose(a, b, atol=1e-5)
+    one_line_error(mns("train", "--from-bag", str(tmp_path / "nobag"), "--encoding", str(enc_run),
+                       "--out", str(tmp_path / "r2")), "no such bag")
+    one_line_error(mns("train", "--from-bag", str(tmp_path / "bag"), "--encoding", str(tmp_path),
+                       "--out", str(tmp_path / "r2")), "--encoding", "encoding.json")

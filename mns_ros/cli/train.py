@@ -24,6 +24,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     src = p.add_mutually_exclusive_group()
     src.add_argument("--dataset", metavar="FILE", help="a GraspDataset .npz (mns dataset generate)")
     src.add_argument("--csv", metavar="DIR", help="a dataset exported as CSV (mns dataset import format)")
+    src.add_argument("--from-bag", nargs="+", metavar="BAG", dest="bags",
+                     help="rosbag2 bags of the robot's own grasps (mns record)")
+    p.add_argument("--encoding", metavar="RUN_DIR", default=None,
+                   help="with --from-bag: the run whose encoding.json the graph used while recording "
+                        "(default: runs/default)")
     p.add_argument("--out", metavar="RUN_DIR", required=True, help="run directory to create")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the split and every model (default 0)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="overrides",
@@ -34,6 +39,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def default_run() -> str:
+    """The repository's shipped run directory (runs/default)."""
+    import os
+    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    return os.path.join(here, "runs", "default")
+
+
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -42,6 +54,8 @@ def run(args: argparse.Namespace) -> int:
     from ..pipeline.sources import SourceError, load_source
     from ..pipeline.train import TrainError, command_line, prepare_out, train_run
 
+    if args.encoding is not None and not args.bags:
+        raise CliError("--encoding goes with --from-bag only")
     try:
         params = profiles.override(profiles.get(args.profile), args.overrides)
     except ValueError as exc:
@@ -49,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     log = (lambda msg: None) if args.quiet else (lambda msg: print(f"mns train: {msg}", file=sys.stderr, flush=True))
     out = Path(args.out)
     try:
-        level1 = args.dataset is None and args.csv is None
+        level1 = args.dataset is None and args.csv is None and not args.bags
         if level1:                          # level 1 writes into the run directory first
             from ..pipeline.level1 import Level1Unavailable, require
             try:
@@ -58,7 +72,8 @@ def run(args: argparse.Namespace) -> int:
                 raise CliError(str(exc)) from None
             prepare_out(out, args.force)
         dataset, source = load_source(args.dataset, args.csv, out=out, params=params, seed=args.seed,
-                                      progress=not args.quiet, log=log)
+                                      progress=not args.quiet, log=log, bags=args.bags,
+                                      encoding_run=args.encoding or default_run())
         rd = train_run(dataset, out, params, args.seed, command=command_line(), source=source,
                        profile=args.profile, progress=not args.quiet, log=log,
                        report=not args.no_report, prepared=level1, force=args.force)

@@ -1,6 +1,7 @@
 """Where ``mns train`` gets its grasp dataset: a GraspDataset file, a CSV export (read by
-the body's mns_ros.data.csv_io, the project's one CSV format), or level 1 itself - the
-robot learns its grasps and records them (mns_ros.pipeline.level1)."""
+the body's mns_ros.data.csv_io, the project's one CSV format), bags of the robot's own
+grasps (mns_ros.bags), or level 1 itself - the robot learns its grasps and records them
+(mns_ros.pipeline.level1)."""
 from __future__ import annotations
 
 import hashlib
@@ -55,14 +56,43 @@ def from_csv(path: str) -> tuple[GraspDataset, dict[str, Any]]:
     return ds, {"kind": "csv", "path": os.path.abspath(p), "sha256": dir_sha256(p)}
 
 
+def from_bags(bags: list[str], encoding_run: str) -> tuple[GraspDataset, dict[str, Any]]:
+    """The robot's own complete grasps in rosbag2 bags (mns_ros.bags.dataset_from_bags);
+    joint states are rescaled with the encoding of the run the graph ran on when recording
+    (the retina values in the bag already are)."""
+    from ..bags.dataset import dataset_from_bags
+    from ..bags.reader import BagError
+    from .rundir import RunDir, RunDirError
+    try:
+        enc = RunDir(encoding_run).encoding()
+    except RunDirError as exc:
+        raise SourceError(f"--encoding {exc}") from None
+    for b in bags:
+        if not Path(b).exists():
+            raise SourceError(f"--from-bag {b}: no such bag")
+    try:
+        ds = dataset_from_bags(bags, enc.joint_names, enc.joint_range, enc.retina_range, actor="self")
+    except (BagError, ValueError) as exc:
+        raise SourceError(f"--from-bag: {exc}") from None
+    h = hashlib.sha256()
+    for b in bags:
+        p = Path(b)
+        h.update(dir_sha256(p).encode() if p.is_dir() else p.read_bytes())
+    return ds, {"kind": "bags", "path": [os.path.abspath(b) for b in bags], "sha256": h.hexdigest(),
+                "encoding_from": os.path.abspath(encoding_run), "skipped": ds.meta.get("skipped", [])}
+
+
 def load_source(dataset: str | None, csv: str | None, *, out: Path, params: dict[str, Any], seed: int,
-                progress: bool, log: Callable[[str], None]) -> tuple[GraspDataset, dict]:
-    """(dataset, source description for run.json). Without a file or CSV directory, level
-    1 runs into ``out`` (which must have been prepared: mns_ros.pipeline.train.prepare_out)."""
+                progress: bool, log: Callable[[str], None], bags: list[str] | None = None,
+                encoding_run: str | None = None) -> tuple[GraspDataset, dict]:
+    """(dataset, source description for run.json). Without a file, CSV directory or bags,
+    level 1 runs into ``out`` (which must have been prepared: train.prepare_out)."""
     if dataset is not None:
         return from_file(dataset)
     if csv is not None:
         return from_csv(csv)
+    if bags:
+        return from_bags(bags, encoding_run)
     from .level1 import Level1Unavailable, generate_dataset
     try:
         return generate_dataset(out=out, params=params, seed=seed, progress=progress, log=log)
