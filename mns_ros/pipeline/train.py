@@ -77,7 +77,8 @@ def prepare_out(out: Path, force: bool) -> None:
             raise TrainError(f"--out {out}: not empty and not a run directory; refusing to overwrite it")
         for name in FILES:
             (out / name).unlink(missing_ok=True)
-        shutil.rmtree(out / "report", ignore_errors=True)
+        for sub in ("report", "level1"):
+            shutil.rmtree(out / sub, ignore_errors=True)
     out.mkdir(parents=True, exist_ok=True)
 
 
@@ -188,14 +189,17 @@ def _mirror_over_nets(bal: BAL, codes: Codes, rows: np.ndarray, readout: Readout
 def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, Any], seed: int, *,
               command: str, source: dict[str, Any], profile: str, force: bool = False,
               progress: bool = True, log: Callable[[str], None] | None = None,
-              report: bool = True) -> RunDir:
+              report: bool = True, prepared: bool = False) -> RunDir:
     """Train levels 2-4 on ``dataset`` into the run directory ``out`` (see the module
     docstring); returns the RunDir. ``source`` describes where the dataset came from (kind,
-    path, sha256), ``command`` the exact command line; both go into run.json."""
+    path, sha256), ``command`` the exact command line; both go into run.json.
+    ``prepared``: ``out`` was already made ready with :func:`prepare_out` (level 1 wrote
+    into it)."""
     say = log or (lambda msg: None)
     profiles.validate(params)
     out = Path(out)
-    prepare_out(out, force)
+    if not prepared:
+        prepare_out(out, force)
     t_start = time.perf_counter()
     durations: dict[str, float] = {}
     seeds = _seeds(seed)
@@ -258,9 +262,12 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
     t0 = time.perf_counter()
     bal = BAL(f5.n_units, P["bal.n_h"], stsp.n_units, n_nets=P["bal.nets"], lam=P["bal.lam"],
               seed=seeds["bal"], init=P["bal.init"])
-    bal_rows = prune_pairs(motor_codes, visual_codes, train) if P["bal.prune"] else train
-    if P["bal.prune"]:
-        say(f"level 3: pruning as in thesis 5.3.1 keeps {len(bal_rows)} of {len(train)} train instances for BAL")
+    prune = P["bal.prune"]
+    bal_rows = prune_pairs(motor_codes, visual_codes, train) if prune != "none" else train
+    bal_rows2 = bal_rows if prune == "thesis" else train
+    if prune != "none":
+        say(f"level 3: pruning as in thesis 5.3.1 keeps {len(bal_rows)} of {len(train)} train instances "
+            f"for phase {'1 and 2' if prune == 'thesis' else '1'}")
     X1, Y1 = pairs(bal_rows, 1)
     say(f"level 3: BAL {bal.n_x}-{bal.n_h}-{bal.n_y} x{bal.n_nets} nets, phase 1 on {len(X1)} "
         f"(motor, self-view) pairs, {P['bal.phase1_epochs']} epochs")
@@ -269,7 +276,7 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
     if len(test):
         ev["phase1"]["heldout"] = bal.evaluate(*pairs(test, 1))
     phase1_match = {"yF": bal.forward(X1)[1] > 0.5, "xB": bal.backward(Y1)[1] > 0.5}
-    X2, Y2 = pairs(bal_rows, 2)
+    X2, Y2 = pairs(bal_rows2, 2)
     say(f"level 3: BAL phase 2 on {len(X2)} (motor, view) pairs (1:{len(PERSPECTIVES)}), "
         f"{P['bal.phase2_epochs']} epochs")
     h2 = train_bal_measured(bal, X2, Y2, P["bal.phase2_epochs"], P["bal.measure_every"], progress, "BAL phase 2")
@@ -295,10 +302,10 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
     stsa = STSa(P["stsa.rows"], P["stsa.cols"], dim, alpha=P["stsa.alpha"], alpha_lat=P["stsa.alpha_lat"],
                 lam=P["stsa.lam"], sigma_start=P["stsa.sigma_start"], sigma_end=P["stsa.sigma_end"],
                 a_b=P["stsa.a_b"], normalize=P["stsa.normalize"], seed=seeds["stsa"])
-    stsa.meta = {"k": P["stsa.k"], "motor": motor_in}
+    stsa.meta = {"k": P["stsa.k"], "motor": motor_in, "motor_weight": P["stsa.motor_weight"]}
     dummy = Readout(Xall[train].astype(np.uint8), ds.grasp[train], np.zeros((stsa.n_units, len(GRASPS))),
                     np.zeros((stsa.n_units, len(PERSPECTIVES))))
-    mind = Mind(f5, stsp, pf, stsa, P["stsa.k"], dummy, encoding, motor_in)
+    mind = Mind(f5, stsp, pf, stsa, P["stsa.k"], dummy, encoding, motor_in, P["stsa.motor_weight"])
     inputs = []
     for i in train:
         for p in range(len(PERSPECTIVES)):
@@ -349,8 +356,8 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
                        "instances": int(len(ds)), "train": int(len(train)), "heldout": int(len(test))}}
     metrics.update(evaluate_mind(mind, ds, train, test, codes))
     bal_stats: dict[str, Any] = {"nets": bal.n_nets, "live_net": live, "selection": SELECTION,
-                                 "lam": bal.lam, "n_h": bal.n_h, "pruned": bool(P["bal.prune"]),
-                                 "train_instances": int(len(bal_rows))}
+                                 "lam": bal.lam, "n_h": bal.n_h, "prune": prune,
+                                 "train_instances": {"phase1": int(len(bal_rows)), "phase2": int(len(bal_rows2))}}
     for ph in ("phase1", "phase2"):
         entry = assoc_stats(ev[ph]["train"])
         entry["epochs"] = P[f"bal.{ph}_epochs"]
