@@ -72,6 +72,9 @@ def test_bad_invocations_are_one_line_errors(mns, dataset_file, tmp_path):
 
 
 def test_without_a_dataset_level_1_is_asked_of_the_body(mns, tmp_path):
+    from mns_ros.pipeline import level1
+    if level1.available():      # with the body, `mns train` would run level 1 in full
+        pytest.skip("the body is installed: level 1 runs instead of this error")
     proc = mns("train", "--out", str(tmp_path / "r"))
     one_line_error(proc, "level 1")
 

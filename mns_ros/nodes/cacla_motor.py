@@ -42,11 +42,13 @@ POLICY_FILE = "executive.npz"
 
 def policy_path(policy: str, run_dir: str) -> str:
     """The executive policy file: ``policy`` (a file or a motor model directory), else
-    the run's executive.npz, else the packaged motor model (repository data/motor)."""
+    the run's (RUN_DIR/executive.npz, or RUN_DIR/level1/motor/executive.npz where
+    ``mns train`` trained level 1), else the packaged motor model (repository data/motor)."""
     if policy:
         p = os.path.abspath(os.path.expanduser(policy))
         return os.path.join(p, POLICY_FILE) if os.path.isdir(p) else p
-    candidates = [os.path.join(resolve_run_dir(run_dir), POLICY_FILE)]
+    run = resolve_run_dir(run_dir)
+    candidates = [os.path.join(run, POLICY_FILE), os.path.join(run, "level1", "motor", POLICY_FILE)]
     try:
         from ..cli.dataset import default_model
         candidates.append(os.path.join(default_model(), POLICY_FILE))
@@ -81,8 +83,8 @@ class Job:
 class CaclaMotorNode(MnsNode):
     DEFAULT_NAME = "cacla_motor"
     PARAMS = (
-        Param("run_dir", "", "trained run directory; its executive.npz is the policy if there is one "
-                             "(empty: the shipped run)"),
+        Param("run_dir", "", "trained run directory; its executive.npz (or level1/motor/executive.npz) "
+                             "is the policy if there is one (empty: the shipped run)"),
         Param("policy", "", "executive policy (executive.npz or a motor model directory); empty: the "
                             "run's, else the packaged data/motor"),
         Param("home_steps", 12, "control steps to bring the arm home before a grasp", range=(0, 1000)),
