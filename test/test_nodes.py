@@ -92,3 +92,13 @@ def test_gate_clear_starts_a_new_timeline():
     acts = g.on_start(1, 10) + g.on_input(10, "x") + g.on_end(1, 10, 1)
     assert [a.payload for a in acts if isinstance(a, Step)] == ["x"]
     assert [a for a in acts if isinstance(a, Final)][0].payloads == ("x",)
+
+
+def test_graph_commands_reject_bad_invocations_in_one_line(mns, tmp_path):
+    for args, says in [(("up", "--run", str(tmp_path / "none")), "not a run directory"),
+                       (("up", "--only", "f5,v1"), "unknown node v1"),
+                       (("demo", "--instances", "-1"), "--instances must be >= 0"),
+                       (("demo", "--run", str(tmp_path / "none")), "not a run directory"),
+                       (("bench", "graph", "--samples", "3"), "--samples must be >= 10")]:
+        out = mns(*args)
+        assert out.returncode == 2 and out.stderr.count("\n") == 1 and says in out.stderr, (args, out.stderr)

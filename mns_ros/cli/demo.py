@@ -278,8 +278,8 @@ def _one_grasp(client, graph, live, mind, actor, g, p, placement, label, timeout
     rec_s = s.final_recognition("stsa")
     ok_m, ok_s = rec_m.grasp == g, rec_s.grasp == g
     print(f"{head}  {int(s.end.steps):>2} steps  overlap {overlap:>2}/{len(mirror)}  "
-          f"mirror: {GRASP_NAMES[rec_m.grasp]:<9}{'ok' if ok_m else '--'}  "
-          f"STSa: {GRASP_NAMES[rec_s.grasp]:<9}{'ok' if ok_s else '--'}  "
+          f"mirror: {GRASP_NAMES[rec_m.grasp]:<10}{'ok' if ok_m else '--'}  "
+          f"STSa: {GRASP_NAMES[rec_s.grasp]:<10}{'ok' if ok_s else '--'}  "
           f"(grasp {'held' if s.result.success else 'not held'})", flush=True)
     return {"actor": actor, "grasp": g, "perspective": p, "seq": seq, "steps": int(s.end.steps),
             "overlap": overlap, "k": len(mirror), "mirror_ok": ok_m, "stsa_ok": ok_s,

@@ -39,7 +39,7 @@ def default_log_dir() -> str:
 def run(args: argparse.Namespace) -> int:
     from ..nodes.graph import RUN_DIR_NODES, default_params_file, select
     from ..ros.cli_node import cli_node
-    from ..ros.launcher import GraphProcesses
+    from ..ros.launcher import GraphProcesses, others_running
 
     params = args.params or default_params_file()
     if not os.path.exists(params):
@@ -56,6 +56,8 @@ def run(args: argparse.Namespace) -> int:
         except RunDirError as exc:
             raise CliError(str(exc)) from None
         overrides = {s.name: {"run_dir": os.path.abspath(args.run)} for s in specs if s.name in RUN_DIR_NODES}
+    else:
+        _check_shipped_run(params, specs)
     log_dir = args.log_dir or default_log_dir()
     graph = GraphProcesses(specs, log_dir, params, overrides)
     stopping = False
@@ -66,6 +68,11 @@ def run(args: argparse.Namespace) -> int:
 
     old = signal.signal(signal.SIGTERM, on_term)
     try:
+        with cli_node("up") as node:
+            already = others_running(node, specs)
+        if already:
+            raise CliError(f"a graph is already running on this ROS domain (nodes {', '.join(already)}); "
+                           f"stop it or set another ROS_DOMAIN_ID", code=1)
         graph.start()
         print(f"mns up: {len(graph.children)} nodes, params {params}")
         print(f"logs: {log_dir}/<node>.log")
@@ -102,6 +109,24 @@ def run(args: argparse.Namespace) -> int:
         graph.stop()
         print("mns up: all nodes stopped", flush=True)
     return 0
+
+
+def _check_shipped_run(params: str, specs) -> None:
+    """Nodes whose run_dir is empty in the params file load the shipped run: say so at
+    once if there is none, instead of seven nodes failing to start."""
+    import yaml
+
+    from ..nodes._common import shipped_run_dir
+    from ..nodes.graph import RUN_DIR_NODES
+    try:
+        data = yaml.safe_load(open(params)) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise CliError(f"parameters file {params}: {exc}") from None
+    empty = [s.name for s in specs if s.name in RUN_DIR_NODES
+             and not ((data.get(f"/{s.name}") or {}).get("ros__parameters") or {}).get("run_dir")]
+    if empty and not os.path.isdir(shipped_run_dir()):
+        raise CliError(f"no shipped run at {shipped_run_dir()} (the default run_dir of {', '.join(empty)}); "
+                       f"pass --run RUN_DIR, a directory made by `mns train --out`")
 
 
 class Respawns:

@@ -85,10 +85,16 @@ class GraphStartError(RuntimeError):
     """The graph did not come up: a node exited or did not appear in time."""
 
 
-def others_running(node, specs: Sequence[NodeSpec]) -> list[str]:
-    """Names of ``specs`` already in the ROS graph (another graph on this domain)."""
-    seen = set(node.get_node_names())
-    return [s.name for s in specs if s.name in seen]
+def others_running(node, specs: Sequence[NodeSpec], wait: float = 1.5) -> list[str]:
+    """Names of ``specs`` already in the ROS graph (another graph on this domain), polled
+    for up to ``wait`` seconds while discovery finds them (best effort)."""
+    deadline = time.monotonic() + wait
+    while True:
+        seen = set(node.get_node_names())
+        found = [s.name for s in specs if s.name in seen]
+        if found or time.monotonic() >= deadline:
+            return found
+        time.sleep(0.05)
 
 
 def start_and_wait(graph: GraphProcesses, node, timeout: float) -> None:
