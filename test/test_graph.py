@@ -208,7 +208,7 @@ def diagnostics(ros_node, want: dict[str, set[str]], timeout: float, until=None)
 
 def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(graph, client, ros_node, graph_run):
     from builtin_interfaces.msg import Time
-    from geometry_msgs.msg import Point
+    from geometry_msgs.msg import Point, PoseStamped
     from mns_msgs.msg import GraspEvent, Keypoints, SparseCode
     from sensor_msgs.msg import JointState
 
@@ -234,6 +234,8 @@ def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(graph, c
         "/f5/code": (SparseCode, [code("F5", 12, 12, list(range(15)) + [144])]),
         "/f5/mirror": (SparseCode, [code("F5", 12, 12, list(range(15)) + [200]),
                                     code("F5", 12, 12, list(range(16)), seq=424_242)]),   # never started
+        "/arm/object_pose": (PoseStamped, [_pose(0.0, w=0.0)]),           # not a rotation
+        "/demonstrator/object_pose": (PoseStamped, [_pose(float("nan"))]),
         "/mns/grasp_event": (GraspEvent, [GraspEvent(phase=GraspEvent.PHASE_END, sequence_id=424_243, steps=3,
                                                      header=_header(Time(sec=10_000))),
                                           GraspEvent(phase=GraspEvent.PHASE_START, perspective=45, sequence_id=5)]),
@@ -251,7 +253,7 @@ def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(graph, c
 
     want = {
         "arm_sim": {"unknown_joint_names", "nan", "wrong_length"},
-        "cacla_motor": {"wrong_length", "nan", "unknown_joint_names"},
+        "cacla_motor": {"wrong_length", "nan", "unknown_joint_names", "bad_quaternion"},
         "f5": {"wrong_length", "nan", "unknown_joint_names", "end_without_start", "bad_event"},
         "camera": {"wrong_length", "nan", "end_without_start", "bad_event"},
         "stsp": {"wrong_length", "nan", "out_of_range", "end_without_start", "bad_event"},
@@ -268,6 +270,14 @@ def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(graph, c
     assert all(alive(pid) for pid in graph.pids().values())
     s = grasp(client, graph, PRECISION, OTHER, 270, need=("mirror",), recognitions=("mirror",))
     assert list(s.final("mirror").active) == graph_run.mind().observe(s.visual()).mirror.tolist()
+
+
+def _pose(x: float, w: float = 1.0):
+    from geometry_msgs.msg import PoseStamped
+    msg = PoseStamped()
+    msg.pose.position.x = x
+    msg.pose.orientation.w = w
+    return msg
 
 
 def _header(stamp):

@@ -171,6 +171,14 @@ class CaclaMotorNode(MnsNode):
     # --- inputs --------------------------------------------------------------------------
     def _on_pose(self, actor: str, msg: PoseStamped) -> None:
         p, o = msg.pose.position, msg.pose.orientation
+        values = np.array([p.x, p.y, p.z, o.w, o.x, o.y, o.z])
+        if not np.isfinite(values).all():
+            self.drop("nan", f"{OBJECT_TOPIC[actor]} holds NaN or infinite values")
+            return
+        if abs(np.linalg.norm(values[3:]) - 1.0) > 1e-3:
+            self.drop("bad_quaternion", f"{OBJECT_TOPIC[actor]} orientation is not a unit quaternion "
+                                        f"(norm {np.linalg.norm(values[3:]):.3g})")
+            return
         yaw = float(np.arctan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z)))
         self.pose[actor] = (stamp_ns(msg.header.stamp), np.array([p.x, p.y, p.z]), yaw)
 
