@@ -33,7 +33,9 @@ def text(m: dict) -> str:
     out.append(f"codes: unique motor {c['unique_motor_fraction']:.3f} of {c['motor_codes']}, "
                f"unique visual {c['unique_visual_fraction']:.3f} of {c['visual_codes']} (train)")
     b = m["bal"]
-    out.append(f"bal ({b.get('nets')} nets, train; mean):")
+    ti = b.get("train_instances", {})
+    out.append(f"bal ({b.get('nets')} nets, train; mean; pairs from {ti.get('phase1')}/{ti.get('phase2')} instances, "
+               f"pruning {b.get('prune')}):")
     for ph in ("phase1", "phase2"):
         for d in "FB":
             e = b[ph][d]

@@ -290,8 +290,12 @@ def summary_markdown(rd: RunDir, m: dict) -> str:
               f"{_f(c.get('heldout', {}).get('unique_visual_fraction'))} | {_f(c.get('all', {}).get('unique_visual_fraction'))} | "
               f"{THESIS_CODES['visual']} |", ""]
     b = m["bal"]
+    ti = b.get("train_instances", {})
+    pruned = (f"BAL pairs from {ti.get('phase1')} (phase 1) and {ti.get('phase2')} (phase 2) of the "
+              f"{m['run'].get('train')} train instances, pruned `{b.get('prune')}` as in thesis 5.3.1"
+              if b.get("prune", "none") != "none" else f"BAL pairs from all {m['run'].get('train')} train instances")
     lines += [f"## Level 3: BAL beside Table 5.3 ({b.get('nets')} nets, lambda {b.get('lam')}, n_H {b.get('n_h')}; "
-              f"epochs {b['phase1'].get('epochs')} + {b['phase2'].get('epochs')}; train set)", "",
+              f"epochs {b['phase1'].get('epochs')} + {b['phase2'].get('epochs')}; train set)", "", pruned + ".", "",
               "| measure | phase 1 F | phase 1 B | phase 2 F | phase 2 B |", "|---|---|---|---|---|"]
     for meas, label in (("mse", "MSE"), ("pat_succ", "patSucc"), ("bit_succ", "bitSucc")):
         ours = [_f(b[ph][d][meas]) for ph in ("phase1", "phase2") for d in "FB"]
