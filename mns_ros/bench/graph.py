@@ -149,8 +149,7 @@ def _latency(args, rd, tmp: str) -> dict:
     from ..ros.procs import start_python, stop
 
     graph = GraphProcesses(select(["camera", "stsp", "bal_pf"]), os.path.join(tmp, "logs"), default_params_file(),
-                           {n: {"run_dir": str(rd.path), **({"activity_image": False} if n != "camera" else {})}
-                            for n in ("camera", "stsp", "bal_pf")})
+                           {n: {"run_dir": str(rd.path)} for n in ("camera", "stsp", "bal_pf")})   # defaults: pictures on
     relays = []
     rclpy.init()
     node = rclpy.create_node(f"_mns_bench_graph_{os.getpid()}")
