@@ -43,6 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--log-dir", metavar="DIR", help="node logs (default: $ROS_LOG_DIR or ~/.ros/log, a folder per demo)")
     p.add_argument("--timeout", type=float, default=120.0, metavar="S",
                    help="seconds one grasp may take before the demo gives up (default 120)")
+    p.add_argument("--json", action="store_true", help="print the results as one JSON line last")
     p.set_defaults(func=run)
 
 
@@ -154,6 +155,18 @@ class Live:
                 self.last = line
 
 
+def accuracy(rows: list[dict]) -> dict:
+    """Per group ('own', '0', '90', '180', '270', 'observed'): grasps, mirror and STSa
+    recognition accuracy, mean overlap of the final mirror code with the true motor code."""
+    groups = {"own": [r for r in rows if r["actor"] == 0]}
+    groups.update({str(p): [r for r in rows if r["actor"] == 1 and r["perspective"] == p] for p in PERSPECTIVES})
+    groups["observed"] = [r for r in rows if r["actor"] == 1]
+    return {name: {"grasps": len(rs), "mirror": sum(r["mirror_ok"] for r in rs) / len(rs),
+                   "stsa": sum(r["stsa_ok"] for r in rs) / len(rs),
+                   "overlap": sum(r["overlap"] for r in rs) / len(rs)}
+            for name, rs in groups.items() if rs}
+
+
 def _summary(rows: list[dict]) -> str:
     lines = [f"{'perspective':<13}{'grasps':>7}{'mirror recognised':>20}{'STSa recognised':>18}"
              f"{'mirror overlap':>16}"]
@@ -194,6 +207,7 @@ def run(args: argparse.Namespace) -> int:
     tty = sys.stdout.isatty()
     rows: list[dict] = []
     failures: list[str] = []
+    first = None
     print(f"mns demo: run {rd.path} ({rd.manifest().get('profile', '?')} profile, dataset "
           f"{rd.dataset().meta.get('source', '?')}); ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0')}; "
           f"node logs in {log_dir}", flush=True)
@@ -232,8 +246,6 @@ def run(args: argparse.Namespace) -> int:
                     break
             if client.first_mirror_wall is not None:
                 first = client.first_mirror_wall - t_start
-            else:
-                first = None
     except KeyboardInterrupt:
         print("\nmns demo: interrupted", flush=True)
         graph.stop()
@@ -245,6 +257,10 @@ def run(args: argparse.Namespace) -> int:
     if first is not None:
         print(f"\nfirst mirror activity {first:.1f} s after the demo started; whole demo "
               f"{time.monotonic() - t_start:.0f} s")
+    if args.json:
+        import json
+        print(json.dumps({"run": str(rd.path), "grasps": rows, "accuracy": accuracy(rows),
+                          "first_mirror_s": first, "failures": failures}))
     if failures:
         raise CliError("the graph did not run end to end: " + "; ".join(failures[:3]), code=1)
     return 0

@@ -1,0 +1,33 @@
+"""`mns demo` end to end on a small run: the robot's own grasps, then the demonstrator's
+held-out grasps from four perspectives; a table per perspective and exit 0 only when the
+graph ran end to end (a demo whose grasps cannot finish in time exits 1)."""
+from __future__ import annotations
+
+import json
+
+
+def test_demo_runs_end_to_end_and_reports_every_perspective(mns, graph_run):
+    out = mns("demo", "--run", str(graph_run.path), "--instances", "1", "--rate", "4", "--json", timeout=300)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    rows = result["grasps"]
+    _, test = graph_run.split()
+    assert len(rows) == 3 + 4 * 3                     # own: one per type; one held-out per type x 4 views
+    assert [r["actor"] for r in rows[:3]] == [0, 0, 0] and sorted(r["grasp"] for r in rows[:3]) == [0, 1, 2]
+    for p in (0, 90, 180, 270):
+        seen = [r for r in rows if r["actor"] == 1 and r["perspective"] == p]
+        assert sorted(r["grasp"] for r in seen) == [0, 1, 2]
+        assert result["accuracy"][str(p)]["grasps"] == 3
+    assert all(r["k"] == 16 and 0 <= r["overlap"] <= 16 and r["steps"] > 0 for r in rows)
+    assert len({r["seq"] for r in rows}) == len(rows) and result["failures"] == []
+    assert result["first_mirror_s"] is not None and result["first_mirror_s"] > 0
+    for line in ("own (0 deg)", "90 deg", "270 deg", "all observed"):
+        assert line in out.stdout
+
+
+def test_demo_exits_1_when_the_graph_does_not_finish_its_grasps(mns, graph_run):
+    out = mns("demo", "--run", str(graph_run.path), "--instances", "1", "--rate", "4", "--timeout", "0.05",
+              timeout=300)
+    assert out.returncode == 1, out.stdout[-2000:] + out.stderr
+    err = out.stderr.strip().splitlines()
+    assert len(err) == 1 and "the graph did not run end to end" in err[0]
