@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 import pytest
+from geometry_msgs.msg import Point
 from sensor_msgs.msg import JointState
 
 from mns_ros.nodes.gate import Final, SequenceGate, Step
@@ -102,3 +103,56 @@ def test_graph_commands_reject_bad_invocations_in_one_line(mns, tmp_path):
                        (("bench", "graph", "--samples", "3"), "--samples must be >= 10")]:
         out = mns(*args)
         assert out.returncode == 2 and out.stderr.count("\n") == 1 and says in out.stderr, (args, out.stderr)
+
+
+def test_arm_sim_clock_follows_the_steps_and_its_services(processes, ros_node):
+    """/clock advances one control step (80 ms) per mj_step batch and only then; ~/step
+    while paused, ~/reset back to zero; ~/place_object checks reach and places for the
+    demonstrator where it stands."""
+    from mns_msgs.srv import PlaceObject, StepSim
+    from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import SetBool, Trigger
+
+    from mns_ros.ros.qos import STREAM
+
+    processes(sys.executable, "-m", "mns_ros.nodes.arm_sim", "--ros-args", "-p", "start_paused:=true")
+    spin = lambda: ros_node.executor_for_test.spin_once(timeout_sec=0.02)     # noqa: E731
+    clock, joints = [], []
+    ros_node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec), STREAM)
+    ros_node.create_subscription(JointState, "/joint_states", lambda m: joints.append(m), STREAM)
+    clients = {n: ros_node.create_client(t, f"/arm_sim/{n}") for n, t in
+               (("step", StepSim), ("reset", Trigger), ("pause", SetBool), ("place_object", PlaceObject))}
+
+    def call(name, request):
+        import time
+        deadline = time.monotonic() + 60
+        while not clients[name].service_is_ready():
+            assert time.monotonic() < deadline, f"no /arm_sim/{name}"
+            spin()
+        future = clients[name].call_async(request)
+        while not future.done():
+            spin()
+        return future.result()
+
+    res = call("step", StepSim.Request(steps=5))
+    assert res.success and res.sim_time.nanosec == 400_000_000
+    for _ in range(50):
+        spin()
+    assert clock[-5:] == [80_000_000 * k for k in range(1, 6)]          # one message per control step
+    n = len(clock)
+    for _ in range(20):                                                # paused: time stands still
+        spin()
+    assert len(clock) == n
+    assert set(joints[-1].name) >= {"shoulder_pitch", "elbow", "pinky"} and len(joints[-1].position) == 16
+    assert not call("place_object", PlaceObject.Request(grasp=0, position=Point(x=0.5, y=0.5))).success
+    far = call("place_object", PlaceObject.Request(grasp=9))
+    assert not far.success and "grasp 9" in far.message
+    ok = call("place_object", PlaceObject.Request(grasp=2, actor=1, perspective=90, position=Point(x=-0.27, y=0.11)))
+    assert ok.success, ok.message
+    assert call("pause", SetBool.Request(data=False)).success
+    assert not call("step", StepSim.Request(steps=1)).success                # running: pause first
+    assert call("reset", Trigger.Request()).success
+    assert call("pause", SetBool.Request(data=True)).success
+    for _ in range(50):
+        spin()
+    assert 0 in clock[n:]                                              # reset: back to zero
