@@ -6,8 +6,10 @@ from __future__ import annotations
 import json
 
 
-def test_demo_runs_end_to_end_and_reports_every_perspective(mns, graph_run):
-    out = mns("demo", "--run", str(graph_run.path), "--instances", "1", "--rate", "4", "--json", timeout=300)
+def test_demo_runs_end_to_end_and_reports_every_perspective(mns, graph_run, tmp_path):
+    picture = tmp_path / "codes.png"
+    out = mns("demo", "--run", str(graph_run.path), "--instances", "1", "--rate", "4", "--json",
+              "--figure", str(picture), timeout=300)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr
     result = json.loads(out.stdout.strip().splitlines()[-1])
     rows = result["grasps"]
@@ -23,6 +25,9 @@ def test_demo_runs_end_to_end_and_reports_every_perspective(mns, graph_run):
     assert result["first_mirror_s"] is not None and result["first_mirror_s"] > 0
     for line in ("own (0 deg)", "90 deg", "270 deg", "all observed"):
         assert line in out.stdout
+    for r in rows:      # the overlap is of the final mirror code with the true motor code
+        assert len(r["mirror"]) == 16 and r["overlap"] == len(set(r["mirror"]) & set(r["motor"]))
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_demo_exits_1_when_the_graph_does_not_finish_its_grasps(mns, graph_run):

@@ -44,6 +44,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--timeout", type=float, default=120.0, metavar="S",
                    help="seconds one grasp may take before the demo gives up (default 120)")
     p.add_argument("--json", action="store_true", help="print the results as one JSON line last")
+    p.add_argument("--figure", metavar="PNG", help="where the picture of the codes goes (default: "
+                   "mirror_codes.png in the log folder)")
     p.set_defaults(func=run)
 
 
@@ -254,6 +256,13 @@ def run(args: argparse.Namespace) -> int:
         graph.stop()
     print("\nrecognition of the grasp type from the mirror code (F5 evoked by sight) and from STSa:")
     print(_summary(rows))
+    if rows:
+        picture = args.figure or os.path.join(log_dir, "mirror_codes.png")
+        try:
+            figure(rows, picture)
+            print(f"\nthe codes as a picture: {picture}")
+        except OSError as exc:
+            print(f"\n(no picture: {exc})")
     if first is not None:
         print(f"\nfirst mirror activity {first:.1f} s after the demo started; whole demo "
               f"{time.monotonic() - t_start:.0f} s")
@@ -299,4 +308,49 @@ def _one_grasp(client, graph, live, mind, actor, g, p, placement, label, timeout
           f"(grasp {'held' if s.result.success else 'not held'})", flush=True)
     return {"actor": actor, "grasp": g, "perspective": p, "seq": seq, "steps": int(s.end.steps),
             "overlap": overlap, "k": len(mirror), "mirror_ok": ok_m, "stsa_ok": ok_s,
-            "success": bool(s.result.success)}
+            "success": bool(s.result.success), "mirror": [int(u) for u in mirror],
+            "motor": [int(u) for u in (true or [])], "map": [int(s.final("mirror").rows), int(s.final("mirror").cols)],
+            "recognised_mirror": int(rec_m.grasp), "recognised_stsa": int(rec_s.grasp)}
+
+
+def figure(rows: list[dict], path: str) -> None:
+    """The final mirror code of every grasp on the F5 map beside the true motor code: a
+    column per perspective (own grasps first), a row per grasp. Green: unit in both, red:
+    evoked by sight only, grey: in the motor code only."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    columns = [("own", [r for r in rows if r["actor"] == 0])]
+    columns += [(f"seen from {p} deg", [r for r in rows if r["actor"] == 1 and r["perspective"] == p])
+                for p in PERSPECTIVES]
+    columns = [c for c in columns if c[1]]
+    n_rows = max(len(rs) for _, rs in columns)
+    fig, axes = plt.subplots(n_rows, len(columns), figsize=(2.1 * len(columns), 2.7 * n_rows), squeeze=False)
+    colours = np.array([[0.97, 0.97, 0.97], [0.75, 0.75, 0.75], [0.85, 0.2, 0.2], [0.15, 0.65, 0.25]])
+    for j, (title, rs) in enumerate(columns):
+        for i in range(n_rows):
+            ax = axes[i, j]
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if i >= len(rs):
+                ax.axis("off")
+                continue
+            r = rs[i]
+            h, w = r["map"]
+            cell = np.zeros(h * w, dtype=int)
+            cell[r["motor"]] += 1
+            cell[r["mirror"]] += 2
+            ax.imshow(colours[cell.reshape(h, w)], interpolation="nearest")
+            ok = "ok" if r["mirror_ok"] else "x"
+            ax.set_title(f"{GRASP_NAMES[r['grasp']]}: {GRASP_NAMES[r['recognised_mirror']]} {ok}\n"
+                         f"overlap {r['overlap']}/{r['k']}", fontsize=7)
+            if i == 0:
+                ax.set_ylabel("")
+        axes[0, j].annotate(title, (0.5, 1.45), xycoords="axes fraction", ha="center", fontsize=9)
+    fig.suptitle("final mirror code (F5 evoked by sight) vs the true motor code - green both, "
+                 "red sight only, grey motor only", fontsize=8)
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
