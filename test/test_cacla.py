@@ -113,3 +113,18 @@ def test_bad_arguments():
         MLP(3, 2, 1)(np.zeros(4))
     with pytest.raises(ValueError, match="gamma must be in"):
         CACLA(2, 1, gamma=1.5)
+
+
+def test_cacla_var_scales_the_actor_step_by_the_size_of_the_improvement():
+    plain = CACLA(1, 1, n_hidden=1, alpha_actor=0.1, sigma=0.0, rng=0)
+    var = CACLA(1, 1, n_hidden=1, alpha_actor=0.1, sigma=0.0, rng=0, variance_scaled=True)
+    var.var = 0.01                     # std 0.1: a delta near 1 counts about 10 times
+    for agent in (plain, var):
+        agent.critic = tiny(0.0, 0.0, 0.0, 0.0, "linear")     # V = 0, so delta = r
+        agent.actor = tiny(0.5, 0.0, 0.5, 0.0, "tanh")
+    plain.update([1.0], [0.9], 1.0, [1.0], True)
+    var.update([1.0], [0.9], 1.0, [1.0], True)
+    moved_plain = plain.actor.b2[0]
+    moved_var = var.actor.b2[0]
+    assert moved_var == pytest.approx(10 * moved_plain)
+    assert var.var > 0.01              # the running variance took delta^2 in

@@ -6,8 +6,8 @@ same state:
 - bare: ``mujoco.mj_step(model, data, nstep=N)``, MuJoCo alone;
 - ours: the ArmSim control loop a node runs -- per control step set 16 targets, step
   ``substeps`` mj_steps, read the joint positions, keypoints and contacts.
-Reports steps/s for both, our overhead over bare, and the real-time factor (simulated
-seconds per wall second). Floors (issue 4): realtime_factor >= 10, overhead <= 20 %.
+Reports steps/s for both (medians of alternating blocks), our overhead over bare (median
+of the pairwise ratios), and the real-time factor (simulated seconds per wall second). Floors (issue 4): realtime_factor >= 10, overhead <= 20 %.
 """
 from __future__ import annotations
 
@@ -21,10 +21,11 @@ FLOOR_OVERHEAD = 0.20
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seconds", type=float, default=2.0, metavar="S",
-                        help="wall time per measurement (default 2)")
-    parser.add_argument("--repeats", type=int, default=3, metavar="N",
-                        help="alternating measurements of each; the best is kept (default 3)")
+    parser.add_argument("--seconds", type=float, default=0.5, metavar="S",
+                        help="wall time of one measurement block (default 0.5)")
+    parser.add_argument("--repeats", type=int, default=8, metavar="N",
+                        help="bare/ours block pairs, alternating so both see the same load; "
+                             "medians are reported (default 8)")
 
 
 def _holding_sim():
@@ -88,14 +89,16 @@ def run(args: argparse.Namespace) -> dict:
     for _ in range(max(1, args.repeats)):         # alternate, so both see the same load
         b.append(bare(args.seconds))
         o.append(ours(args.seconds))
-    bare_rate, our_rate = max(b), max(o)
+    b, o = np.array(b), np.array(o)
+    bare_rate, our_rate = float(np.median(b)), float(np.median(o))
+    overhead = float(np.median(b / o)) - 1.0      # pairwise: each pair shares its moment's load
     mujoco.mj_copyData(d, m, start)
     sim.step(13)
     still_held = sim.object_state().position[2] > held - 0.01
     dt = float(m.opt.timestep)
     result = dict(steps_per_s=our_rate, bare_steps_per_s=bare_rate,
                   realtime_factor=our_rate * dt, bare_realtime_factor=bare_rate * dt,
-                  overhead=bare_rate / our_rate - 1.0, timestep=dt, substeps=sim.substeps,
+                  overhead=overhead, timestep=dt, substeps=sim.substeps,
                   contacts_hand_object=contacts, object_held=bool(still_held),
                   floors=dict(realtime_factor=FLOOR_REALTIME, overhead=FLOOR_OVERHEAD))
     result["meets_floors"] = bool(result["realtime_factor"] >= FLOOR_REALTIME

@@ -36,6 +36,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--reach-episodes", type=_positive, default=d.reach_episodes, metavar="M",
                    help=f"reach-network episodes on the arm's kinematics (default {d.reach_episodes})")
     t.add_argument("--seed", type=int, default=d.seed, metavar="S", help="random seed (default 0)")
+    t.add_argument("--grasp-cacla", choices=("var", "plain"), default=d.grasp_cacla,
+                   help="grasp network's learning rule: plain = Algorithm 1 as in the thesis, var = "
+                        f"CACLA+Var, actor steps scaled by delta/std (default {d.grasp_cacla})")
     t.add_argument("--out", required=True, metavar="DIR", help="model directory to write")
     t.add_argument("--quiet", action="store_true", help="no progress bars")
     t.set_defaults(func=run_train)
@@ -53,7 +56,8 @@ def run_train(args: argparse.Namespace) -> int:
     from ..motor.train import Profile, train
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         raise CliError(f"--out {args.out}: exists and is not a directory")
-    s = train(Profile(args.reach_episodes, args.episodes, args.seed), args.out, progress=not args.quiet)
+    s = train(Profile(args.reach_episodes, args.episodes, args.seed, args.grasp_cacla), args.out,
+              progress=not args.quiet)
     last = s["grasp_curve"][-1] if s["grasp_curve"] else {}
     print(f"wrote {args.out}/executive.npz  (reach {s['reach_seconds']:.0f} s, grasp {s['grasp_seconds']:.0f} s; "
           f"reach within 4 mm {s['reach_eval_kinematic']['reached']:.2f}; last training success "

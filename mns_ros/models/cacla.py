@@ -17,6 +17,12 @@ forward pass. The actor is never pushed away from an action on negative delta.
 :meth:`update` takes one transition or a batch of independent transitions (parallel
 episodes); for a batch the per-sample updates of Algorithm 1 are summed, each computed
 at the same parameters (``batch_mean=True`` averages them instead).
+
+Beyond the thesis, switchable (``variance_scaled=True``, off by default): CACLA+Var
+(van Hasselt & Wiering 2007). Plain CACLA moves the actor by the same amount for any
+positive delta; +Var keeps a running variance of delta, var <- (1 - beta) var + beta
+delta^2, and repeats the actor update ceil(delta / sqrt(var)) times (at most
+``max_repeats``), so a rare large improvement counts for more than a small one.
 """
 from __future__ import annotations
 
@@ -35,7 +41,8 @@ class CACLA:
     def __init__(self, n_state: int, n_action: int, n_hidden: int = 32,
                  alpha_actor: float = 0.01, alpha_critic: float = 0.01, gamma: float = 0.9,
                  sigma: float = 0.2, rng: np.random.Generator | int | None = None,
-                 batch_mean: bool = True, n_hidden_critic: int | None = None):
+                 batch_mean: bool = True, n_hidden_critic: int | None = None,
+                 variance_scaled: bool = False, beta: float = 0.01, max_repeats: int = 10):
         for name, v in (("alpha_actor", alpha_actor), ("alpha_critic", alpha_critic)):
             if not v > 0:
                 raise ValueError(f"{name} must be > 0, got {v}")
@@ -49,6 +56,8 @@ class CACLA:
         self.alpha_actor, self.alpha_critic = float(alpha_actor), float(alpha_critic)
         self.gamma, self.sigma = float(gamma), float(sigma)
         self.batch_mean = batch_mean
+        self.variance_scaled, self.beta, self.max_repeats = bool(variance_scaled), float(beta), int(max_repeats)
+        self.var = 1.0             # running variance of delta (CACLA+Var)
         self.actor_updates = 0     # how many transitions moved the actor (delta > 0)
         self.transitions = 0
 
@@ -89,7 +98,15 @@ class CACLA:
         self.critic.gradient_step(s, (self.alpha_critic * scale * delta)[:, None])  # eq. 3.6
         up = delta > 0
         if up.any():                                                          # eq. 3.7
-            self.actor.gradient_step(s[up], self.alpha_actor * scale * (a_explored[up] - a[up]))
+            step = self.alpha_actor * scale * (a_explored[up] - a[up])
+            if self.variance_scaled:
+                # CACLA+Var: ceil(delta / std) repeats of the same step (first order)
+                reps = np.minimum(np.ceil(delta[up] / np.sqrt(self.var)), self.max_repeats)
+                step = step * reps[:, None]
+            self.actor.gradient_step(s[up], step)
+        if self.variance_scaled:
+            for d in delta:
+                self.var = (1.0 - self.beta) * self.var + self.beta * d * d
         self.actor_updates += int(up.sum())
         self.transitions += len(r)
         return delta
@@ -100,7 +117,9 @@ class CACLA:
 
     def hyper(self) -> dict[str, Any]:
         return dict(alpha_actor=self.alpha_actor, alpha_critic=self.alpha_critic,
-                    gamma=self.gamma, sigma=self.sigma, batch_mean=self.batch_mean)
+                    gamma=self.gamma, sigma=self.sigma, batch_mean=self.batch_mean,
+                    variance_scaled=self.variance_scaled, beta=self.beta,
+                    max_repeats=self.max_repeats, var=self.var)
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray], hyper: dict[str, Any], prefix: str = "",
@@ -114,6 +133,10 @@ class CACLA:
         net.gamma = float(hyper.get("gamma", 0.9))
         net.sigma = float(hyper.get("sigma", 0.0))
         net.batch_mean = bool(hyper.get("batch_mean", True))
+        net.variance_scaled = bool(hyper.get("variance_scaled", False))
+        net.beta = float(hyper.get("beta", 0.01))
+        net.max_repeats = int(hyper.get("max_repeats", 10))
+        net.var = float(hyper.get("var", 1.0))
         net.actor_updates = net.transitions = 0
         return net
 

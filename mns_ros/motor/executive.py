@@ -13,12 +13,16 @@ Learned by CACLA (mns_ros.motor.training):
   joint increments in [-1, 1] x a step size that shrinks with the remaining error
   (:func:`reach_step`). It brings the hand to each target of the sequence: pre-grasp,
   grasp, lift.
-- grasp network: the hand. State = the 9 commanded hand angles (rescaled), the 9
-  deviations of the measured hand angles from the commanded ones (a finger stopped by
-  the object lags its command: proprioceptive touch, no tactile sensor), the grasp type
-  (one-hot), the object's size within its range, the step of the closure. Action = a
-  hand posture ([-1, 1] over each motor's range) that the command approaches by at most
-  DQ_HAND per control step (:func:`hand_command`), N_CLOSE steps.
+- grasp network: the hand. State = the grasp type (one-hot) and the object's size
+  within its range. Action = the closure: 6 synergy values (thumb opposition, thumb
+  proximal, thumb distal, index+middle proximal, index+middle distal, ring+little; see
+  SYNERGIES) that set a hand posture relative to the pre-shape (1/1.5 = a motor's whole
+  range), chosen once when the hand has arrived; the command
+  then moves toward it by at most DQ_HAND per control step for N_CLOSE steps
+  (:func:`hand_command`), so the fingers close over 6 steps and squeeze where the object
+  stops them. One decision per grasp judged by its outcome: CACLA with gamma = 0 (a
+  per-step closure network with proprioceptive input learned far worse in the time
+  budget -- docs/BODY.md).
 Designed (mns_ros.sim.tasks): where the hand goes for each grasp type (target poses),
 the hand's pre-shape while reaching, and the phase switching below.
 
@@ -50,18 +54,20 @@ POS_SCALE, ROT_SCALE = 0.05, 0.5      # coarse error scales
 POS_FINE, ROT_FINE = 0.01, 0.1        # fine error scales (saturate at 1)
 
 N_REACH_STATE = N_ARM + 3 + 3 + 3 + 3 + len(GRASPS)
-N_GRASP_STATE = N_HAND + N_HAND + len(GRASPS) + 1 + 1
+N_GRASP_STATE = len(GRASPS) + 1
 
 # Phase budgets (steps) and tolerances (m, rad) for a target to count as reached.
 PHASES = ("reach", "approach", "grasp", "lift", "done")
-BUDGET = {"reach": 14, "approach": 8, "grasp": N_CLOSE, "lift": 8}
+BUDGET = {"reach": 14, "approach": 10, "grasp": N_CLOSE, "lift": 8}
 TOLERANCE = {"reach": (0.012, 0.12), "approach": (0.004, 0.06), "lift": (0.012, 0.12)}
 TARGET_OF = {"reach": "pregrasp", "approach": "grasp", "lift": "lift"}
 PRESHAPE_STEPS = 6       # the hand reaches its pre-shape over this many reach steps
 LIFT_RATE = 0.02         # m per step: the lift target rises from the grasp pose to 8 cm
 
-# The robot's starting posture ("home": hand raised above the table, in view).
-HOME_DEG = (-30.0, 40.0, 20.0, 70.0, 0.0, -20.0, 0.0, 0, 10, 0, 0, 0, 0, 0, 0, 0)
+# The robot's starting posture ("home"): the hand 14 cm above the table to the right of
+# the workspace (root (-0.21, 0.27, 0.09)), so that reaching paths come from the side and
+# from above instead of sweeping through the objects.
+HOME_DEG = (5.0, 31.0, -37.0, 86.0, 2.0, 10.0, -16.0, 0, 10, 0, 0, 0, 0, 0, 0, 0)
 HOME = np.radians(np.asarray(HOME_DEG, dtype=float))
 
 
@@ -97,11 +103,25 @@ def reach_step(e_p: np.ndarray, e_r: np.ndarray) -> np.ndarray:
     return DQ_ARM * np.clip(d, 0.025, 1.0)
 
 
-def hand_command(cmd_hand: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """The grasp network's action is a hand posture: [-1, 1] spans each motor's range.
-    The command moves toward it by at most DQ_HAND per step (the fingers close over
-    several steps instead of striking the object)."""
-    target = LO[N_ARM:] + 0.5 * (np.clip(a, -1, 1) + 1.0) * (HI[N_ARM:] - LO[N_ARM:])
+CLOSURE_GAIN = 1.5      # |a| = 1 / CLOSURE_GAIN already spans a motor's whole range
+# The closure's degrees of freedom (hand synergies): thumb opposition, thumb proximal,
+# thumb distal, index and middle proximal together, index and middle distal together,
+# ring and little (pinky). The finger spread (hand_finger) keeps its pre-shape.
+SYNERGIES = np.zeros((N_HAND, 6))
+for _row, _col in ((1, 0), (2, 1), (3, 2), (4, 3), (6, 3), (5, 4), (7, 4), (8, 5)):
+    SYNERGIES[_row, _col] = 1.0
+N_GRASP_ACTION = SYNERGIES.shape[1]
+
+
+def hand_command(cmd_hand: np.ndarray, a: np.ndarray, preshape: np.ndarray) -> np.ndarray:
+    """The grasp network's action is a hand posture relative to the pre-shape: a = 0 keeps
+    the pre-shape, a = +-1/CLOSURE_GAIN moves a motor by its whole range; beyond that the
+    joint limit holds (a firm squeeze is a region of actions, not a single corner). The
+    command moves toward that posture by at most DQ_HAND per step (the fingers close
+    over several steps instead of striking the object)."""
+    span = HI[N_ARM:] - LO[N_ARM:]
+    offset = SYNERGIES @ np.clip(a, -1, 1)
+    target = np.clip(preshape + CLOSURE_GAIN * offset * span, LO[N_ARM:], HI[N_ARM:])
     return cmd_hand + np.clip(target - cmd_hand, -DQ_HAND, DQ_HAND)
 
 
@@ -113,12 +133,10 @@ def size_feature(grasp: str, size) -> float:
     return float(2.0 * (float(np.asarray(size).ravel()[k]) - lo) / (hi - lo) - 1.0)
 
 
-def grasp_state(cmd_hand: np.ndarray, q_hand: np.ndarray, grasp: int, size_feat: float,
-                step: int) -> np.ndarray:
-    """(19,) state of the grasp network."""
-    return np.concatenate([rescale(cmd_hand, LO[N_ARM:], HI[N_ARM:]),
-                           np.clip((cmd_hand - q_hand) / 0.5, -3, 3), one_hot(grasp),
-                           [size_feat, step / N_CLOSE]])
+def grasp_state(grasp: int, size_feat: float) -> np.ndarray:
+    """(4,) state of the grasp network: the grasp type (one-hot as +-1, so that every type
+    drives the hidden layer as strongly as the others) and the object's size."""
+    return np.concatenate([2.0 * one_hot(grasp) - 1.0, [size_feat]])
 
 
 @dataclass
@@ -141,6 +159,7 @@ class _Episode:
     steps: int = 0
     cmd: np.ndarray | None = None
     start_hand: np.ndarray | None = None
+    closure: np.ndarray | None = None
     log: list = field(default_factory=list)
 
 
@@ -153,8 +172,8 @@ class ExecutivePolicy:
         if reach.n_state != N_REACH_STATE or reach.n_action != N_ARM:
             raise ValueError(f"reach network must map {N_REACH_STATE} -> {N_ARM}, "
                              f"got {reach.n_state} -> {reach.n_action}")
-        if grasp.n_state != N_GRASP_STATE or grasp.n_action != N_HAND:
-            raise ValueError(f"grasp network must map {N_GRASP_STATE} -> {N_HAND}, "
+        if grasp.n_state != N_GRASP_STATE or grasp.n_action != N_GRASP_ACTION:
+            raise ValueError(f"grasp network must map {N_GRASP_STATE} -> {N_GRASP_ACTION}, "
                              f"got {grasp.n_state} -> {grasp.n_action}")
         self.reach, self.grasp = reach, grasp
         self.meta = dict(meta or {})
@@ -194,10 +213,13 @@ class ExecutivePolicy:
             return ep.cmd.copy()
         cmd = ep.cmd.copy()
         if ep.phase == "grasp":
-            s = grasp_state(ep.cmd[N_ARM:], q[N_ARM:], ep.g, ep.size_feat, ep.k)
-            a = self.grasp.act(s, explore=self.explore_grasp)
-            cmd[N_ARM:] = hand_command(ep.cmd[N_ARM:], a)
-            ep.log.append(("grasp", s, a))
+            if ep.k == 0:       # the grasp network decides the closure once per grasp
+                s = grasp_state(ep.g, ep.size_feat)
+                ep.closure = self.grasp.act(s, explore=self.explore_grasp)
+                ep.log.append(("grasp", s, ep.closure))
+            else:
+                ep.log.append(("close", None, None))
+            cmd[N_ARM:] = hand_command(ep.cmd[N_ARM:], ep.closure, tasks.preshape(ep.grasp))
         else:
             t = self.target(ep.phase, ep.k)
             s, e_p, e_r = reach_state(q[:N_ARM], ep.g, t.point, t.position, t.rotation)
@@ -271,12 +293,12 @@ KIND = "executive_policy"
 VERSION = 1
 
 
-def new_networks(seed: int, n_hidden_reach: int = 64, n_hidden_grasp: int = 32) -> tuple[CACLA, CACLA]:
+def new_networks(seed: int, n_hidden_reach: int = 64, n_hidden_grasp: int = 64) -> tuple[CACLA, CACLA]:
     rng = np.random.default_rng(seed)
     # gamma = 0: each reach step is judged by the progress it makes (the reward is the
     # drop of a logarithmic pose distance); longer horizons learned markedly worse here.
     reach = CACLA(N_REACH_STATE, N_ARM, n_hidden_reach, alpha_actor=0.001, alpha_critic=0.002,
                   gamma=0.0, sigma=0.3, rng=rng, batch_mean=False)
-    grasp = CACLA(N_GRASP_STATE, N_HAND, n_hidden_grasp, alpha_actor=0.02, alpha_critic=0.02,
-                  gamma=0.95, sigma=0.4, rng=rng)
+    grasp = CACLA(N_GRASP_STATE, N_GRASP_ACTION, n_hidden_grasp, alpha_actor=0.05, alpha_critic=0.05,
+                  gamma=0.0, sigma=0.4, rng=rng)
     return reach, grasp

@@ -16,7 +16,7 @@ grasp, and the rising lift targets -- switched exactly as the executive switches
 Reward per step (after the move): r = -0.1 d + 0.5 [close] - 1 [below table],
 d = log(1 + |e_p| / 5 mm) + log(1 + |e_r| / 0.05 rad) (logarithmic: the last millimetres
 pay as much as the first centimetres), close = within 4 mm and 0.06 rad of the target,
-below table = a hand keypoint under the table top + 5 mm. gamma = 0.9.
+below table = a hand keypoint under the table top + 12 mm.
 """
 from __future__ import annotations
 
@@ -30,6 +30,7 @@ from ..sim import tasks
 from . import executive as ex
 
 START_NOISE = np.radians(10.0)
+TABLE_CLEARANCE = 0.012
 CLOSE = (0.004, 0.06)
 REACH_PHASES = ("reach", "approach", "lift")
 
@@ -59,7 +60,8 @@ def distance(e_p: np.ndarray, e_r: np.ndarray) -> np.ndarray:
 
 def _reward(d_before: np.ndarray, e_p: np.ndarray, e_r: np.ndarray, q_arm: np.ndarray,
             pre: np.ndarray) -> np.ndarray:
-    low = kin.keypoints(np.concatenate([q_arm, pre], axis=-1))[..., 2].min(axis=-1) < mdl.TABLE_TOP + 0.005
+    # keypoints are capsule axes; the finger surfaces lie up to 7.5 mm further out
+    low = kin.keypoints(np.concatenate([q_arm, pre], axis=-1))[..., 2].min(axis=-1) < mdl.TABLE_TOP + TABLE_CLEARANCE
     return REWARD_MODE(d_before, distance(e_p, e_r)) - 1.0 * low
 
 

@@ -26,11 +26,15 @@ TRAINING_FILE = "training.json"
 EVAL_SEED_OFFSET = 1_000_003
 
 
+CACLA_VARIANTS = ("var", "plain")
+
+
 @dataclass
 class Profile:
     reach_episodes: int = 100_000    # kinematic, 128 in parallel
     grasp_episodes: int = 1500       # physics
     seed: int = 0
+    grasp_cacla: str = "var"         # "plain": Algorithm 1 as in the thesis; "var": CACLA+Var
 
 
 def policy_path(directory: str) -> str:
@@ -41,7 +45,10 @@ def train(profile: Profile, out_dir: str, progress: bool = True) -> dict:
     from tqdm import tqdm
     os.makedirs(out_dir, exist_ok=True)
     rng = np.random.default_rng(profile.seed)
+    if profile.grasp_cacla not in CACLA_VARIANTS:
+        raise ValueError(f"grasp_cacla must be one of {', '.join(CACLA_VARIANTS)}, got '{profile.grasp_cacla}'")
     reach, grasp = ex.new_networks(profile.seed)
+    grasp.variance_scaled = profile.grasp_cacla == "var"
     policy = ex.ExecutivePolicy(reach, grasp)
     t0 = time.perf_counter()
     with tqdm(total=profile.reach_episodes, desc="reach (kinematic)", unit="ep",

@@ -301,6 +301,31 @@ class ArmSim:
             out[part[part >= 0]] = True
         return out
 
+    def part_forces(self, actor: str = "self") -> np.ndarray:
+        """(5,) normal contact forces (N) on the active object from the thumb, index,
+        middle, ring/little and palm."""
+        actor = self._actor(actor)
+        grasp = self.active[actor]
+        out = np.zeros(5)
+        if grasp is None or self.data.ncon == 0:
+            return out
+        g_obj = self.ids[actor].objects[grasp]["geom"]
+        part = self.ids[actor].geom_part
+        f = np.zeros(6)
+        for i in range(self.data.ncon):
+            c = self.data.contact[i]
+            other = c.geom2 if c.geom1 == g_obj else (c.geom1 if c.geom2 == g_obj else -1)
+            if other >= 0 and part[other] >= 0:
+                self._mj.mj_contactForce(self.model, self.data, i, f)
+                out[part[other]] += abs(f[0])
+        return out
+
+    def grip_force(self, actor: str = "self") -> float:
+        """Opposed grip (N): the smaller of thumb + palm and the fingers' normal forces on
+        the object. Pushing from one side only scores 0."""
+        f = self.part_forces(actor)
+        return float(min(f[0] + f[4], f[1] + f[2] + f[3]))
+
     # --- the demonstrator ---------------------------------------------------------------
     def actor_frame(self, actor: str = "self") -> np.ndarray:
         """(4, 4) the actor's root frame in the world (identity for the robot)."""

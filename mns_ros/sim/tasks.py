@@ -41,23 +41,25 @@ HEADING = {"power": (-1.805, -6.684, 3.137), "side": (-2.182, -5.937, 2.508),
 # The card's face normal in the hand frame at a side grasp: the index finger's lateral axis.
 CARD_NORMAL_HAND = np.array([-0.44, -0.89, 0.0]) / np.hypot(0.44, 0.89)
 
-APPROACH = 0.03      # pre-grasp: the hand this far back along its palm normal (m)
+APPROACH = {"power": 0.06, "side": 0.06, "precision": 0.06}   # pre-grasp: the hand this far
+                                                              # back along its palm normal (m)
 LIFT = 0.08          # lift target: this far above the grasp pose (m)
 
 # Hand postures (9 hand motors, degrees: hand_finger, thumb oppose, prox, distal, index
 # prox, distal, middle prox, distal, pinky) the hand opens into while reaching: the
-# grasp type's pre-shape. The grasp network closes the hand from here.
+# grasp type's pre-shape, chosen so that no part of the hand meets the table or the
+# object on the way in. The grasp network closes the hand from here.
 PRESHAPE_DEG = {
     "power": (0, 10, 85, 0, 0, 0, 0, 0, 0),      # thumb along the index, clear of the can
-    "side": (0, 12, 0, 0, 20, 0, 60, 60, 90),
-    "precision": (0, 59, 0, 40, 10, 0, 10, 0, 0),
+    "side": (0, 12, 0, 0, 20, 0, 0, 0, 0),
+    "precision": (0, 59, 30, 60, 10, 0, 10, 0, 0),
 }
 # A hand-designed closure per grasp type. Not used by the robot (its closure is learned);
 # tests use it to show the scene can hold each object at all.
 REFERENCE_CLOSURE_DEG = {
     "power": (0, 10, 85, 60, 90, 90, 90, 90, 115),
-    "side": (0, 12, 35, 20, 23, 0, 60, 60, 90),
-    "precision": (0, 59, 22, 92, 63, 16, 58, 15, 0),
+    "side": (0, 12, 35, 20, 23, 0, 0, 0, 0),
+    "precision": (0, 59, 30, 92, 63, 16, 58, 15, 0),
 }
 
 
@@ -134,9 +136,10 @@ def grasp_point(grasp: str, size) -> np.ndarray:
         # palm against the can, 1.5 cm above its centre (the little finger clears the table)
         return np.array([-0.015, 0.015, size[0] + 0.014])
     if grasp == "precision":
-        return np.array([0.046, -0.021, 0.044 + (size[0] - 0.015)])
+        # the fingertips meet a little above the ball's equator, clear of the table
+        return np.array([0.046, -0.021, 0.050 + (size[0] - 0.015)])
     # side: the face on the index finger fixed, the top edge 0.3 cm below the palm
-    return (np.array([0.037, -0.055, 0.022]) - CARD_NORMAL_HAND * (size[1] - 0.006)
+    return (np.array([0.045, -0.055, 0.022]) - CARD_NORMAL_HAND * (size[1] - 0.006)
             + np.array([0.0, 0.0, size[2] - 0.025]))
 
 
@@ -159,7 +162,7 @@ def grasp_targets(grasp: str, position, size, yaw: float) -> dict[str, HandTarge
     point = grasp_point(grasp, size)
     normal = R[:, 2]
     return {
-        "pregrasp": HandTarget(point, position - APPROACH * normal, R),
+        "pregrasp": HandTarget(point, position - APPROACH[grasp] * normal, R),
         "grasp": HandTarget(point, position, R),
         "lift": HandTarget(point, position + np.array([0.0, 0.0, LIFT]), R),
     }
