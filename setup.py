@@ -1,5 +1,6 @@
 """ament_python set-up for mns_ros: installs the package, its ament index marker, the
-package manifest, parameter files and launch files, and one console script per node."""
+package manifest, parameter files, launch files and the shipped run (runs/default), and one
+console script per node."""
 import os
 from glob import glob
 
@@ -13,6 +14,10 @@ console_scripts = [f"{n} = mns_ros.nodes.{n}:main" for n in NODES] + [
     "mns = mns_ros.cli:main",
 ]
 
+# The shipped trained run (what the nodes load by default), every file in its place.
+shipped_run = [("share/" + package_name + "/" + d, [os.path.join(d, f) for f in files])
+               for d, _, files in os.walk("runs/default") if files]
+
 setup(
     name=package_name,
     version="0.1.0",
@@ -22,10 +27,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
-        # the shipped trained run (what the nodes load by default) and its report
-        ("share/" + package_name + "/runs/default", [f for f in glob("runs/default/*") if os.path.isfile(f)]),
-        ("share/" + package_name + "/runs/default/report", glob("runs/default/report/*")),
-    ],
+    ] + shipped_run,
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="mns_ros developers",

@@ -15,14 +15,14 @@ from sensor_msgs.msg import JointState
 from mns_ros.nodes.gate import Final, SequenceGate, Step
 
 
-def start(module: str, *params: str) -> subprocess.Popen:
+def node_argv(module: str, *params: str) -> list[str]:
     argv = [sys.executable, "-m", f"mns_ros.nodes.{module}", "--ros-args"]
     for p in params:
         argv += ["-p", p]
-    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return argv
 
 
-def test_bad_parameters_and_damaged_runs_stop_a_node_naming_what_is_wrong(graph_run, tmp_path):
+def test_bad_parameters_and_damaged_runs_stop_a_node_naming_what_is_wrong(graph_run, tmp_path, processes):
     damaged = tmp_path / "damaged"
     shutil.copytree(graph_run.path, damaged)
     (damaged / "pf_bal.npz").unlink()
@@ -37,9 +37,13 @@ def test_bad_parameters_and_damaged_runs_stop_a_node_naming_what_is_wrong(graph_
         ("cacla_motor", ["policy:=/nonexistent/executive.npz", run], "executive policy /nonexistent/executive.npz"),
         ("stsa", ["recognize_from:=ears", run], "allowed one of mirror, stsa, both"),
     ]
-    procs = [(c, start(c[0], *c[1])) for c in cases]       # in parallel: each start imports rclpy
+    procs = [(c, processes(*node_argv(c[0], *c[1]), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+             for c in cases]                                  # in parallel: each start imports rclpy
     for (node, params, says), proc in procs:
-        out, err = proc.communicate(timeout=120)
+        try:
+            out, err = proc.communicate(timeout=90)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"{node} {params} did not exit after failing to start")
         assert proc.returncode == 2, (node, params, err)
         lines = [line for line in err.splitlines() if line.strip()]
         assert len(lines) == 1 and "cannot start:" in lines[0] and says in lines[0], (node, params, err)

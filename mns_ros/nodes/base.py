@@ -94,8 +94,11 @@ class MnsNode(Node):
 
     PARAMS: Sequence[Param] = ()
 
+    _starting: "MnsNode | None" = None     # the node being built, for run() to destroy if it fails
+
     def __init__(self, name: str, **kwargs: Any):
         super().__init__(name, **kwargs)
+        MnsNode._starting = self
         self.p = self._declare(self.PARAMS)
         self.drop = BadInput(self.get_logger())
         self.stats: dict[str, int] = {}
@@ -174,9 +177,14 @@ def run(node_class: type, args: Sequence[str] | None = None) -> int:
         node = node_class()
     except (ParameterError, StartupError) as exc:
         print(f"[{_node_name(node_class, sys.argv if args is None else args)}] cannot start: {exc}",
-              file=sys.stderr)
+              file=sys.stderr, flush=True)
+        half_built, MnsNode._starting = MnsNode._starting, None
+        if half_built is not None:       # its DDS entities go before the context does
+            half_built.destroy_node()
         rclpy.try_shutdown()
         return 2
+    finally:
+        MnsNode._starting = None
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
