@@ -59,6 +59,11 @@ def default_model() -> str:
     return os.path.join(here, DEFAULT_MODEL)
 
 
+def _shown_path(path: str) -> str:
+    rel = os.path.relpath(path)
+    return rel if not rel.startswith("..") else os.path.abspath(path)
+
+
 def _load(path: str):
     from ..data.dataset import GraspDataset
     from ..models.io import ModelFileError
@@ -81,7 +86,7 @@ def run_generate(args: argparse.Namespace) -> int:
         raise CliError(f"{exc} (train one with: mns motor train --out DIR)") from None
     with tqdm(total=args.instances * len(GRASPS), desc="grasps", unit="grasp", disable=args.quiet) as bar:
         ds = generate(policy, args.instances, args.seed, progress=bar,
-                      meta=dict(model=os.path.abspath(model), model_meta=policy.meta))
+                      meta=dict(model=_shown_path(model), model_meta=policy.meta))
     ds.save(args.out)
     rates = ", ".join(f"{g} {v:.2f}" for g, v in ds.meta["success_rate"].items())
     print(f"wrote {args.out}: {len(ds)} instances, steps {ds.lengths.min()}-{ds.lengths.max()}, success {rates}")
