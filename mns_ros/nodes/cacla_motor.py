@@ -210,9 +210,13 @@ class CaclaMotorNode(MnsNode):
                 self._place(job)
         elif job.phase == "place":
             if job.future.done():
-                result = job.future.result()
-                if not result.success:
-                    self._abort(job, f"the simulator refused the object: {result.message}")
+                try:
+                    result = job.future.result()
+                except Exception as exc:  # noqa: BLE001 - the service call itself failed
+                    self._abort(job, f"{self.p.place_object_service} failed: {exc}")
+                    return
+                if result is None or not result.success:
+                    self._abort(job, f"the simulator refused the object: {getattr(result, 'message', 'no answer')}")
                     return
                 job.phase, job.k = "settle", 0
             elif time.monotonic() - job.since > self.p.service_timeout:
