@@ -81,3 +81,25 @@ def graph_run(tmp_path_factory):
     (mns_ros.pipeline.plumbing: an untrained arm moves, the maps train a few epochs)."""
     from mns_ros.pipeline.plumbing import plumbing_run
     return plumbing_run(tmp_path_factory.mktemp("graph_run") / "run")
+
+
+@pytest.fixture(scope="session")
+def demo_recording(graph_run, tmp_path_factory):
+    """One `mns demo --record` on the small run, shared by the demo and the replay tests:
+    the robot's own grasps (two per type) and one held-out instance per type seen from the
+    four perspectives, at 4x real time, recorded into a bag. Returns (CompletedProcess,
+    the demo's JSON result or None, the bag's path, the picture's path)."""
+    import json
+    from types import SimpleNamespace
+
+    tmp = tmp_path_factory.mktemp("demo")
+    bag, picture = tmp / "demo_bag", tmp / "codes.png"
+    exe = os.path.join(os.path.dirname(sys.executable), "mns")
+    out = subprocess.run([exe, "demo", "--run", str(graph_run.path), "--own", "2", "--instances", "1",
+                          "--rate", "4", "--json", "--figure", str(picture), "--record", str(bag)],
+                         capture_output=True, text=True, timeout=300)
+    try:
+        result = json.loads(out.stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        result = None
+    return SimpleNamespace(proc=out, result=result, bag=bag, picture=picture)

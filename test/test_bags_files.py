@@ -317,15 +317,18 @@ def test_sequences_take_id_tagged_messages_by_id_and_others_by_time(tmp_path):
         return GraspEvent(phase=phase, sequence_id=sid, steps=2 if phase else 0)
     js = lambda x: JointState(name=["a"], position=[float(x)])  # noqa: E731
     items = [("/joint_states", 5, js(0)),
+             ("/f5/code", 8, SparseCode(sequence_id=1, step=0)),                # received before START
              ("/mns/grasp_event", 10, ev(0, 1)), ("/joint_states", 15, js(1)),
-             ("/f5/code", 16, SparseCode(sequence_id=1, step=0)),
+             ("/f5/code", 16, SparseCode(sequence_id=1, step=1)),
              ("/mns/grasp_event", 20, ev(1, 1)), ("/joint_states", 25, js(2)),
              ("/f5/code", 26, SparseCode(sequence_id=1, step=1, final=True)),   # after END
-             ("/f5/code", 27, SparseCode(sequence_id=0))]                       # outside grasps
+             ("/f5/code", 27, SparseCode(sequence_id=0)),                       # outside grasps
+             ("/f5/code", 28, SparseCode(sequence_id=99))]                      # a grasp not in the bag
     write_bag(tmp_path / "bag", items)
     [seq] = grasp_sequences(tmp_path / "bag", ["/joint_states", "/f5/code"])
     assert [m.message.position[0] for m in seq.messages["/joint_states"]] == [1.0]
-    assert [(m.message.step, m.message.final) for m in seq.messages["/f5/code"]] == [(0, False), (1, True)]
+    assert [(m.message.step, m.message.final) for m in seq.messages["/f5/code"]] == [(0, False), (1, False),
+                                                                                     (1, True)]
 
 
 def test_no_grasp_events_where_grasps_are_required(tmp_path, mns):

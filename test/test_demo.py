@@ -1,21 +1,18 @@
 """`mns demo` end to end on a small run: the robot's own grasps, then the demonstrator's
 held-out grasps from four perspectives; a table per perspective and exit 0 only when the
-graph ran end to end (a demo whose grasps cannot finish in time exits 1)."""
+graph ran end to end (a demo whose grasps cannot finish in time exits 1). The run is the
+session's `demo_recording` (with --record; its bag is examined in test_replay.py)."""
 from __future__ import annotations
 
-import json
 
 
-def test_demo_runs_end_to_end_and_reports_every_perspective(mns, graph_run, tmp_path):
-    picture = tmp_path / "codes.png"
-    out = mns("demo", "--run", str(graph_run.path), "--instances", "1", "--rate", "4", "--json",
-              "--figure", str(picture), timeout=300)
+def test_demo_runs_end_to_end_and_reports_every_perspective(demo_recording, graph_run):
+    out, result, picture = demo_recording.proc, demo_recording.result, demo_recording.picture
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr
-    result = json.loads(out.stdout.strip().splitlines()[-1])
     rows = result["grasps"]
     _, test = graph_run.split()
-    assert len(rows) == 3 + 4 * 3                     # own: one per type; one held-out per type x 4 views
-    assert [r["actor"] for r in rows[:3]] == [0, 0, 0] and sorted(r["grasp"] for r in rows[:3]) == [0, 1, 2]
+    assert len(rows) == 6 + 4 * 3                     # own: two per type (--own 2); one held-out per type x 4 views
+    assert [r["actor"] for r in rows[:6]] == [0] * 6 and sorted(r["grasp"] for r in rows[:6]) == [0, 0, 1, 1, 2, 2]
     for p in (0, 90, 180, 270):
         seen = [r for r in rows if r["actor"] == 1 and r["perspective"] == p]
         assert sorted(r["grasp"] for r in seen) == [0, 1, 2]
@@ -27,6 +24,9 @@ def test_demo_runs_end_to_end_and_reports_every_perspective(mns, graph_run, tmp_
         assert line in out.stdout
     for r in rows:      # the overlap is of the final mirror code with the true motor code
         assert len(r["mirror"]) == 16 and r["overlap"] == len(set(r["mirror"]) & set(r["motor"]))
+    # --record: a finished bag (test_replay.py replays it)
+    assert result["bag"]["path"] == str(demo_recording.bag) and result["bag"]["messages"] > 0
+    assert f"to {demo_recording.bag} (finished" in out.stdout
     assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

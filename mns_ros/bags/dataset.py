@@ -117,7 +117,7 @@ def dataset_from_bags(bags: Iterable[str | Path | Bag], joint_names: Sequence[st
         raise ValueError(f"actor must be 'self', 'other' or 'any', got '{actor}'")
     grasp, instance, success, motor, visual = [], [], [], [], []
     counts = [0] * len(GRASPS)
-    sources, skipped = [], []
+    sources, skipped, origin = [], [], []
     for item in bags:
         bag = item if isinstance(item, Bag) else open_bag(item)
         sources.append(str(bag.path))
@@ -135,6 +135,7 @@ def dataset_from_bags(bags: Iterable[str | Path | Bag], joint_names: Sequence[st
                 m = motor_scale(track.at(stamps), joint_range)
             except ValueError as exc:
                 raise ValueError(f"bag '{bag.path}', grasp {g.sequence_id}: {exc}") from None
+            origin.append({"bag": str(bag.path), "sequence_id": g.sequence_id})
             grasp.append(g.grasp_index)
             instance.append(counts[g.grasp_index])
             counts[g.grasp_index] += 1
@@ -145,6 +146,7 @@ def dataset_from_bags(bags: Iterable[str | Path | Bag], joint_names: Sequence[st
         raise BagError(f"no complete grasps by actor '{actor}' in {', '.join(sources) or 'no bags'}"
                        + (f" ({len(skipped)} skipped)" if skipped else ""))
     meta = {"source": "bags", "bags": sources, "actor": actor, "joint_topic": joint_topic,
-            "visual_topic": visual_topic, "event_topic": event_topic, "skipped": skipped}
+            "visual_topic": visual_topic, "event_topic": event_topic, "skipped": skipped,
+            "rows": origin}
     return GraspDataset(grasp, instance, success, motor, visual, tuple(joint_names), joint_range,
                         np.asarray(retina_range, dtype=np.float64), meta)

@@ -4,7 +4,9 @@ START..END pair of one ``sequence_id``.
 - :func:`grasps`: the grasps (type, actor, perspective, success, steps, bag times);
 - :func:`grasp_sequences`: each grasp with the messages of chosen topics that belong to it.
   A message whose type has a ``sequence_id`` field (Keypoints, SparseCode, Recognition)
-  belongs to the grasp of that id, whenever it was received (a final code comes after END);
+  belongs to the grasp of that id, whenever it was received: after END (a final code), or
+  before START (topics keep no order with one another: the camera's first retina of a
+  grasp can reach the recorder before the motor node's START that caused it);
   any other message (JointState) belongs to every grasp open when it was received, from its
   START to its END inclusive."""
 from __future__ import annotations
@@ -139,17 +141,22 @@ def grasp_sequences(bag: Bag | str | Path, topics: Iterable[str],
         return []
     pairing = _Pairing()
     collected: dict[int, dict[str, list[BagMessage]]] = {}   # id(Grasp) -> topic -> messages
+    early: dict[int, list[BagMessage]] = {}                   # sequence_id -> messages before its START
     for m in read_messages(bag, [event_topic] + topics):
         if m.topic == event_topic:
             g = pairing.add(m.timestamp, m.message)
-            if g is not None:
-                collected.setdefault(id(g), {t: [] for t in topics})
+            if g is not None and id(g) not in collected:
+                collected[id(g)] = {t: [] for t in topics}
+                for e in early.pop(g.sequence_id, []):
+                    collected[id(g)][e.topic].append(e)
             continue
         sid = getattr(m.message, "sequence_id", None)
         if sid is not None:
             g = pairing.latest.get(int(sid))
             if g is not None:
                 collected[id(g)][m.topic].append(m)
+            elif sid:
+                early.setdefault(int(sid), []).append(m)
         else:
             for g in pairing.open.values():
                 collected[id(g)][m.topic].append(m)

@@ -15,6 +15,7 @@ from .qos import playback_profile
 from .reader import Bag, BagError, message_classes
 
 CLOCK_TOPIC = "/clock"
+MATCH_GRACE_S = 5.0       # how long --wait-for-subscribers waits for a subscriber that cannot match
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 MAX_SLEEP_S = 0.05        # stop requests are noticed within this
 
@@ -80,6 +81,12 @@ class Player:
         """Played topics that no subscriber has matched yet."""
         return [t for t, p in self.publishers.items() if p.get_subscription_count() == 0]
 
+    def subscribers_unmatched(self) -> list[str]:
+        """Played topics with a subscriber that discovery shows but that has not matched
+        us yet (it is being matched, or its QoS is incompatible with ours)."""
+        return [t for t, p in self.publishers.items()
+                if p.get_subscription_count() < self.node.count_subscribers(t)]
+
     def _publish_clock(self, bag_ns: int) -> None:
         from builtin_interfaces.msg import Time
         msg = self._clock_class(clock=Time(sec=bag_ns // 1_000_000_000, nanosec=bag_ns % 1_000_000_000))
@@ -138,7 +145,6 @@ def play(bag: Bag, topics: Sequence[str] | None = None, rate: float = 1.0, loop:
     """Play ``bag`` from a node of its own (context of its own, no signal handlers: the
     caller decides when to stop). BagError for a bag or topic that cannot be played."""
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
     context = rclpy.Context()
@@ -147,13 +153,8 @@ def play(bag: Bag, topics: Sequence[str] | None = None, rate: float = 1.0, loop:
     try:
         node = rclpy.create_node("mns_player", context=context)
         player = Player(node, bag, topics, rate, loop, clock_hz)
-        if wait_for_subscribers and player.subscribers_missing():
-            log(f"waiting for subscribers on {', '.join(player.subscribers_missing())}")
-            executor = SingleThreadedExecutor(context=context)
-            executor.add_node(node)
-            while player.subscribers_missing() and not should_stop():
-                executor.spin_once(timeout_sec=MAX_SLEEP_S)
-            executor.shutdown()
+        if wait_for_subscribers:
+            _wait_for_subscribers(player, context, should_stop, log)
         stats = player.play(should_stop)
         player.wait_for_acks(0.5 if should_stop() else 5.0)
         return stats
@@ -161,3 +162,29 @@ def play(bag: Bag, topics: Sequence[str] | None = None, rate: float = 1.0, loop:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def _wait_for_subscribers(player: Player, context, should_stop: Callable[[], bool],
+                          log: Callable[[str], None]) -> None:
+    """Hold until every played topic has a subscriber and every subscriber discovery shows
+    has matched (a topic often has several: the grasp events go to four nodes); one that
+    has not matched within MATCH_GRACE_S once all topics have one (incompatible QoS) is
+    named and not waited for."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(player.node)
+    try:
+        if player.subscribers_missing():
+            log(f"waiting for subscribers on {', '.join(player.subscribers_missing())}")
+        while player.subscribers_missing() and not should_stop():
+            executor.spin_once(timeout_sec=MAX_SLEEP_S)
+        deadline = time.monotonic() + MATCH_GRACE_S
+        while player.subscribers_unmatched() and not should_stop():
+            if time.monotonic() >= deadline:
+                log(f"warning: subscribers on {', '.join(player.subscribers_unmatched())} have not matched "
+                    f"after {MATCH_GRACE_S:g} s (incompatible QoS?); playing without them")
+                break
+            executor.spin_once(timeout_sec=MAX_SLEEP_S)
+    finally:
+        executor.shutdown()

@@ -75,6 +75,16 @@ class Recorder:
     def waiting_for(self) -> list[str]:
         return sorted((self.wanted or set()) - set(self.subscriptions) - set(self.skipped))
 
+    def unmatched(self) -> list[str]:
+        """Named topics not yet recording from every publisher discovery shows: not
+        subscribed yet, or the subscription not yet matched to each of them. Empty once a
+        recording of named topics can miss nothing that is published from now on."""
+        out = self.waiting_for()
+        for topic, sub in self.subscriptions.items():
+            if sub.get_publisher_count() < max(1, self.node.count_publishers(topic)):
+                out.append(topic)
+        return sorted(out)
+
     def discover(self) -> None:
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self.subscriptions:
@@ -154,13 +164,17 @@ def _absolute(topic: str) -> str:
 def record(path: str | Path, topics: Sequence[str] | None = None, storage: str = "mcap",
            compression: str = "none", duration: float | None = None,
            flush_interval: float = 1.0, use_sim_time: bool = False,
-           stop: threading.Event | None = None, log: Callable[[str], None] = print) -> RecordSummary:
+           stop: threading.Event | None = None, log: Callable[[str], None] = print,
+           ready: threading.Event | None = None, custom_data: dict[str, str] | None = None) -> RecordSummary:
     """Record until ``stop`` is set or ``duration`` seconds pass, on a ROS context of its
-    own (so it can run beside other nodes in one process). Raises ValueError for a bad
-    output path or option, RecordError when a named topic cannot be recorded (the bag is
-    finished first)."""
+    own (so it can run beside other nodes in one process). ``ready`` is set once every
+    named topic is subscribed and matched to every publisher of it discovery shows (see
+    :meth:`Recorder.unmatched`). If rclpy is shut down from outside (another context's
+    signal handler in this process on Ctrl-C or SIGTERM), the recording ends as if
+    stopped. Raises ValueError for a bad output path or option, RecordError when a named
+    topic cannot be recorded (the bag is finished first)."""
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.parameter import Parameter
     from rclpy.signals import SignalHandlerOptions
 
@@ -178,6 +192,8 @@ def record(path: str | Path, topics: Sequence[str] | None = None, storage: str =
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         writer.set_custom_data("mns_ros.recorded_by", "mns record")
+        for key, value in (custom_data or {}).items():
+            writer.set_custom_data(key, value)
         writer.open()
         recorder = Recorder(node, writer, topics, flush_interval, use_sim_time, log)
         if recorder.waiting_for():
@@ -186,7 +202,13 @@ def record(path: str | Path, topics: Sequence[str] | None = None, storage: str =
         while not stop.is_set() and recorder.error is None:
             if deadline is not None and time.monotonic() >= deadline:
                 break
-            executor.spin_once(timeout_sec=0.05)
+            try:
+                executor.spin_once(timeout_sec=0.05)
+            except ExternalShutdownException:
+                break
+            if ready is not None and not ready.is_set() and recorder.wanted is not None \
+                    and not recorder.unmatched():
+                ready.set()
     finally:
         if recorder is not None:
             recorder.close()
@@ -202,3 +224,61 @@ def record(path: str | Path, topics: Sequence[str] | None = None, storage: str =
     if recorder.error:
         raise RecordError(recorder.error)
     return summary
+
+
+class BackgroundRecording:
+    """:func:`record` in a thread of this process (its own ROS context), for a program that
+    records while it works (``mns demo --record``): :meth:`start`, :meth:`wait_ready`
+    before the first message that must be in the bag, :meth:`finish` at the end. The bag
+    is finished on every way out - :meth:`finish`, Ctrl-C or SIGTERM (rclpy's handler shuts
+    the recorder's context down, which ends the recording as if stopped); a SIGKILL leaves
+    what was flushed (every ``flush_interval`` seconds), readable as an unfinished bag."""
+
+    def __init__(self, path: str | Path, topics: Sequence[str], log: Callable[[str], None] = print,
+                 **options):
+        self.path = Path(path)
+        self.topics = list(topics)
+        self.log = log
+        self.options = options
+        self.stop = threading.Event()
+        self.ready = threading.Event()
+        self.summary: RecordSummary | None = None
+        self.error: BaseException | None = None
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> "BackgroundRecording":
+        self._thread = threading.Thread(target=self._run, name="mns-recorder", daemon=True)
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        try:
+            self.summary = record(self.path, self.topics, stop=self.stop, log=self.log,
+                                  ready=self.ready, **self.options)
+        except BaseException as exc:  # noqa: BLE001 - handed to the owner in finish()
+            self.error = exc
+        finally:
+            self.ready.set()       # nobody waits for a recording that has ended
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def wait_ready(self, timeout: float) -> bool:
+        """True once every topic is recorded from each of its publishers; False on
+        timeout or when the recording ended (see :meth:`finish` for why)."""
+        return self.ready.wait(timeout) and self.running
+
+    def finish(self, timeout: float = 30.0) -> RecordSummary:
+        """Stop, finish the bag and return what was recorded; re-raises the recording's
+        error (RecordError, ValueError), RuntimeError if it does not end in ``timeout`` s."""
+        self.stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+            if self._thread.is_alive():
+                raise RuntimeError(f"the recorder of '{self.path}' did not finish within {timeout:g} s")
+        if self.error is not None:
+            raise self.error
+        if self.summary is None:
+            raise RuntimeError(f"the recording of '{self.path}' never started")
+        return self.summary

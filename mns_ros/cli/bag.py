@@ -116,7 +116,8 @@ def cmd_info(args: argparse.Namespace) -> int:
     note = "" if events in bag.topics else f" (no topic {events})"
     print(label("Grasps") + f"{len(found)} ({complete} complete){note}")
     if found:
-        print(f"  {'seq':>5}  {'grasp':<10} {'actor':<6} {'view':>4}  {'start_s':>8}  {'length_s':>8}  "
+        w = max(5, *(len(str(g.sequence_id)) for g in found))     # ids may be large (random start)
+        print(f"  {'seq':>{w}}  {'grasp':<10} {'actor':<6} {'view':>4}  {'start_s':>8}  {'length_s':>8}  "
               f"{'steps':>5}  success")
         for g in found:
             start = "-" if g.start_ns is None else f"{(g.start_ns - bag.start_ns) / 1e9:.3f}"
@@ -124,7 +125,7 @@ def cmd_info(args: argparse.Namespace) -> int:
             steps = "-" if g.steps is None else str(g.steps)
             ok = "-" if g.success is None else ("yes" if g.success else "no")
             tail = "" if g.complete else ("  (no END)" if g.start_event is not None else "  (no START)")
-            print(f"  {g.sequence_id:>5}  {g.grasp:<10} {g.actor:<6} {g.perspective:>4}  {start:>8}  "
+            print(f"  {g.sequence_id:>{w}}  {g.grasp:<10} {g.actor:<6} {g.perspective:>4}  {start:>8}  "
                   f"{length:>8}  {steps:>5}  {ok}{tail}")
     return 0
 

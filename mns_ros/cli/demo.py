@@ -10,6 +10,12 @@
    code (what F5 makes of the demonstrator's own movement) and the recognised type.
 4. A table of recognition accuracy per perspective. Exit 0 only if the graph ran end to
    end (every grasp gave its final mirror code and recognitions, no node died).
+
+With ``--record BAG`` the graph's topics (RECORD_TOPICS) go into a rosbag2 bag from before
+the first grasp to after the last, recorded in a thread of this process
+(mns_ros.bags.recorder.BackgroundRecording); the bag is finished at the end, on Ctrl-C and
+on SIGTERM. Such a bag replays into a graph without the simulator (docs/BAGS.md) and
+trains a run (``mns train --from-bag``).
 """
 from __future__ import annotations
 
@@ -25,6 +31,19 @@ ORDER = 10
 PERSPECTIVES = (0, 90, 180, 270)
 GRASP_NAMES = ("power", "side", "precision")
 
+# What --record keeps: everything needed to replay the grasps into the model nodes (visual
+# input as keypoints and as retina, joint states, grasp events), to drive the simulator
+# again (commands, object poses, /clock), to train (mns train --from-bag) and to compare
+# (every map's codes, the mirror codes, the recognitions, /diagnostics). Not the activity
+# pictures (/f5/activity, ...: about 1 MB/s, recomputable from the codes' activations).
+RECORD_TOPICS = (
+    "/mns/grasp_event", "/clock",
+    "/joint_states", "/demonstrator/joint_states", "/arm/command", "/demonstrator/arm/command",
+    "/arm/keypoints", "/arm/object_pose", "/demonstrator/object_pose",
+    "/stsp/input", "/f5/code", "/stsp/code", "/f5/mirror", "/stsp/expected", "/stsa/code",
+    "/mns/recognition", "/diagnostics",
+)
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run the main job on embedded defaults",
@@ -35,6 +54,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="train a run afresh with `mns train --profile quick` and use it")
     p.add_argument("--retrain-out", metavar="DIR", help="where --retrain writes its run "
                    "(default: a new folder in the system's temporary directory)")
+    p.add_argument("--own", type=int, default=1, metavar="N",
+                   help="the robot's own grasps per type, before it watches (default 1)")
     p.add_argument("--instances", type=int, default=2, metavar="N",
                    help="held-out instances per grasp type the demonstrator performs, each from all "
                         "four perspectives (default 2; 0 = every held-out instance)")
@@ -43,6 +64,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--log-dir", metavar="DIR", help="node logs (default: $ROS_LOG_DIR or ~/.ros/log, a folder per demo)")
     p.add_argument("--timeout", type=float, default=120.0, metavar="S",
                    help="seconds one grasp may take before the demo gives up (default 120)")
+    p.add_argument("--record", metavar="BAG", help="record the graph's topics during the grasps into this "
+                   "new rosbag2 bag (MCAP; docs/BAGS.md lists the topics)")
     p.add_argument("--json", action="store_true", help="print the results as one JSON line last")
     p.add_argument("--figure", metavar="PNG", help="where the picture of the codes goes (default: "
                    "mirror_codes.png in the log folder)")
@@ -53,6 +76,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _check_args(args) -> None:
     if args.instances < 0:
         raise CliError(f"--instances must be >= 0, got {args.instances}")
+    if args.own < 0:
+        raise CliError(f"--own must be >= 0, got {args.own}")
+    if args.record:
+        if os.path.lexists(args.record):
+            raise CliError(f"--record {args.record}: exists already; a bag is never written over")
+        parent = os.path.dirname(os.path.abspath(args.record))
+        if not os.path.isdir(parent):
+            raise CliError(f"--record {args.record}: no directory {parent} to create the bag in")
     if not 0.0 < args.rate <= 1000.0:
         raise CliError(f"--rate must be in (0, 1000], got {args.rate:g}")
     if args.run and args.retrain:
@@ -89,15 +120,16 @@ def _run_dir(args):
         raise CliError(str(exc)) from None
 
 
-def plan(rd, instances: int) -> list[tuple]:
+def plan(rd, instances: int, own: int = 1) -> list[tuple]:
     """The grasps of the demo: (actor, grasp index, perspective, placement or None, label),
-    the robot's own first (one per type), then the demonstrator's held-out instances, each
-    from every perspective. Placements are the held-out rows' recorded ones (dataset
-    metadata), so the demonstrator repeats grasps the model never trained on."""
+    the robot's own first (``own`` rounds of one per type, random placements), then the
+    demonstrator's held-out instances, each from every perspective. Placements are the
+    held-out rows' recorded ones (dataset metadata), so the demonstrator repeats grasps the
+    model never trained on."""
     ds = rd.dataset()
     _, test = rd.split()
     placements = ds.meta.get("placements") or []
-    out = [(0, g, 0, None, "own") for g in range(len(GRASP_NAMES))]
+    out = [(0, g, 0, None, "own") for _ in range(own) for g in range(len(GRASP_NAMES))]
     chosen = []
     for g in range(len(GRASP_NAMES)):
         rows = [int(r) for r in test if ds.grasp[r] == g]
@@ -194,7 +226,7 @@ def run(args: argparse.Namespace) -> int:
     t_start = time.monotonic()
     rd = _run_dir(args)
     mind = rd.mind()
-    grasps = plan(rd, args.instances)
+    grasps = plan(rd, args.instances, args.own)
 
     from ..nodes.graph import GRAPH, RUN_DIR_NODES, default_params_file
     from ..ros.cli_node import cli_node
@@ -210,6 +242,9 @@ def run(args: argparse.Namespace) -> int:
     rows: list[dict] = []
     failures: list[str] = []
     first = None
+    recording = None
+    recorded = None
+    interrupted = False
     print(f"mns demo: run {rd.path} ({rd.manifest().get('profile', '?')} profile, dataset "
           f"{rd.dataset().meta.get('source', '?')}); ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0')}; "
           f"node logs in {log_dir}", flush=True)
@@ -227,8 +262,14 @@ def run(args: argparse.Namespace) -> int:
             missing = client.wait_connected(60)
             if missing:
                 raise CliError(f"the graph's topics did not connect within 60 s: {', '.join(missing)}", code=1)
+            missing = client.wait_inputs_matched([s.name for s in GRAPH], 60)   # no START missed
+            if missing:
+                raise CliError(f"the graph's nodes did not hear all their inputs within 60 s: "
+                               f"{', '.join(missing)}", code=1)
             print(f"graph up after {time.monotonic() - t_start:.1f} s: {len(graph.children)} nodes; "
                   f"{len(grasps)} grasps at {args.rate:g}x real time", flush=True)
+            if args.record:
+                recording = _start_recording(args.record, node, rd)
             live = Live(client, mind, tty)
             client.on_message = live.on_message
             section = None
@@ -249,11 +290,16 @@ def run(args: argparse.Namespace) -> int:
             if client.first_mirror_wall is not None:
                 first = client.first_mirror_wall - t_start
     except KeyboardInterrupt:
-        print("\nmns demo: interrupted", flush=True)
-        graph.stop()
-        return 130
+        interrupted = True
     finally:
+        if recording is not None:           # before the nodes go: their shutdown is not the demo
+            recorded = _finish_recording(recording, failures)
         graph.stop()
+    if interrupted:
+        print("\nmns demo: interrupted", flush=True)
+        if recorded is not None:
+            print(recorded["line"], flush=True)
+        return 130
     print("\nrecognition of the grasp type from the mirror code (F5 evoked by sight) and from STSa:")
     print(_summary(rows))
     if rows:
@@ -263,16 +309,57 @@ def run(args: argparse.Namespace) -> int:
             print(f"\nthe codes as a picture: {picture}")
         except OSError as exc:
             print(f"\n(no picture: {exc})")
+    if recorded is not None:
+        print(f"\n{recorded['line']}")
     if first is not None:
         print(f"\nfirst mirror activity {first:.1f} s after the demo started; whole demo "
               f"{time.monotonic() - t_start:.0f} s")
     if args.json:
         import json
         print(json.dumps({"run": str(rd.path), "grasps": rows, "accuracy": accuracy(rows),
-                          "first_mirror_s": first, "failures": failures}))
+                          "first_mirror_s": first, "failures": failures,
+                          "bag": None if recorded is None else {k: v for k, v in recorded.items() if k != "line"}}))
     if failures:
         raise CliError("the graph did not run end to end: " + "; ".join(failures[:3]), code=1)
     return 0
+
+
+def _start_recording(path: str, node, rd):
+    """Record RECORD_TOPICS into ``path`` from now on; returns once every topic is recorded
+    from each of its publishers (CliError, exit 1, if that does not happen in 30 s)."""
+    from ..bags.recorder import BackgroundRecording
+
+    def log(line: str) -> None:              # the per-topic lines would drown the demo
+        if line.startswith(("warning", "not recording")):
+            print(f"mns demo: recorder: {line}", flush=True)
+
+    recording = BackgroundRecording(path, RECORD_TOPICS, log=log, custom_data={
+        "mns_ros.recorded_by": "mns demo", "mns_ros.run_dir": str(rd.path)}).start()
+    if not recording.wait_ready(30.0):
+        if recording.running:
+            missing = [t for t in RECORD_TOPICS if node.count_publishers(t) == 0]
+            recording.finish()
+            raise CliError(f"--record: the recorder was not receiving every topic after 30 s"
+                           + (f" (no publisher of {', '.join(missing)})" if missing else ""), code=1)
+        try:
+            recording.finish()
+        except (ValueError, RuntimeError) as exc:
+            raise CliError(f"--record {path}: {exc}", code=1) from None
+    print(f"recording {len(RECORD_TOPICS)} topics to {path}", flush=True)
+    return recording
+
+
+def _finish_recording(recording, failures: list[str]) -> dict | None:
+    """Finish the bag; what it holds (path, messages, per-topic counts, a line to print)."""
+    try:
+        s = recording.finish()
+    except (ValueError, RuntimeError) as exc:
+        failures.append(f"the recording {recording.path} failed: {exc}")
+        return None
+    empty = [t for t in RECORD_TOPICS if not s.counts.get(t)]
+    return {"path": str(s.path), "messages": s.message_count, "topics": dict(s.counts),
+            "line": f"recorded {s.message_count} messages on {len(s.counts)} topics to {s.path} "
+                    f"(finished; `mns bag info {s.path}`)" + (f"; nothing on {', '.join(empty)}" if empty else "")}
 
 
 def _one_grasp(client, graph, live, mind, actor, g, p, placement, label, timeout, failures, t_start):

@@ -27,7 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     src.add_argument("--from-bag", nargs="+", metavar="BAG", dest="bags",
                      help="rosbag2 bags of the robot's own grasps (mns record)")
     p.add_argument("--encoding", metavar="RUN_DIR", default=None,
-                   help="with --from-bag: the run whose encoding.json the graph used while recording "
+                   help="with --from-bag: the run the graph ran on while recording: its encoding.json "
+                        "rescales the joint states, its eye and executive policy come along "
                         "(default: runs/default)")
     p.add_argument("--out", metavar="RUN_DIR", required=True, help="run directory to create")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the split and every model (default 0)")
@@ -51,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..models.io import ModelFileError
     from ..pipeline import profiles
-    from ..pipeline.sources import SourceError, load_source
+    from ..pipeline.sources import SourceError, adopt_policy, load_source
     from ..pipeline.train import TrainError, command_line, prepare_out, train_run
 
     if args.encoding is not None and not args.bags:
@@ -77,6 +78,10 @@ def run(args: argparse.Namespace) -> int:
         rd = train_run(dataset, out, params, args.seed, command=command_line(), source=source,
                        profile=args.profile, progress=not args.quiet, log=log,
                        report=not args.no_report, prepared=level1, force=args.force)
+        if args.bags:
+            copied = adopt_policy(source, out)
+            if copied is not None:
+                log(f"the recording run's executive policy is the run's: {copied}")
     except (ModelFileError, SourceError, TrainError) as exc:
         raise CliError(str(exc)) from None
     m = rd.metrics()

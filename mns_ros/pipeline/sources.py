@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 from pathlib import Path
 from typing import Any, Callable
 
@@ -63,8 +64,9 @@ def from_bags(bags: list[str], encoding_run: str) -> tuple[GraspDataset, dict[st
     from ..bags.dataset import dataset_from_bags
     from ..bags.reader import BagError
     from .rundir import RunDir, RunDirError
+    rd = RunDir(encoding_run)
     try:
-        enc = RunDir(encoding_run).encoding()
+        enc = rd.encoding()
     except RunDirError as exc:
         raise SourceError(f"--encoding {exc}") from None
     for b in bags:
@@ -74,12 +76,53 @@ def from_bags(bags: list[str], encoding_run: str) -> tuple[GraspDataset, dict[st
         ds = dataset_from_bags(bags, enc.joint_names, enc.joint_range, enc.retina_range, actor="self")
     except (BagError, ValueError) as exc:
         raise SourceError(f"--from-bag: {exc}") from None
+    # The retina values in the bag come from the eye of the recording run's camera node
+    # (its dataset's): a run trained on them must look through the same eye.
+    if rd.file("dataset.npz").is_file():
+        try:
+            recorded_with = rd.dataset().meta
+        except RunDirError as exc:
+            raise SourceError(f"--encoding {exc}") from None
+        for key in ("camera", "workspace_axis", "control_dt"):
+            if key in recorded_with:
+                ds.meta[key] = recorded_with[key]
+    policy = recording_policy(Path(encoding_run))
     h = hashlib.sha256()
     for b in bags:
         p = Path(b)
         h.update(dir_sha256(p).encode() if p.is_dir() else p.read_bytes())
     return ds, {"kind": "bags", "path": [os.path.abspath(b) for b in bags], "sha256": h.hexdigest(),
-                "encoding_from": os.path.abspath(encoding_run), "skipped": ds.meta.get("skipped", [])}
+                "encoding_from": os.path.abspath(encoding_run), "skipped": ds.meta.get("skipped", []),
+                "executive_policy": None if policy is None else str(policy.resolve())}
+
+
+POLICY_FILE = "executive.npz"
+
+
+def recording_policy(run: Path) -> Path | None:
+    """The executive policy a run's graph moves the arm with (the cacla_motor node's
+    choice within the run: RUN/executive.npz, else RUN/level1/motor/executive.npz), or None."""
+    for p in (run / POLICY_FILE, run / "level1" / "motor" / POLICY_FILE):
+        if p.is_file():
+            return p
+    return None
+
+
+def adopt_policy(source: dict[str, Any], out: Path) -> Path | None:
+    """A run trained on bags moves the arm as the graph that recorded them did: the
+    recording run's executive policy (``source['executive_policy']``) is copied into
+    ``out`` as executive.npz, which cacla_motor loads with the run. Returns the copy."""
+    policy = source.get("executive_policy")
+    if not policy:
+        return None
+    dest = out / POLICY_FILE
+    tmp = out / (POLICY_FILE + ".tmp")
+    try:
+        shutil.copyfile(policy, tmp)
+        os.replace(tmp, dest)
+    except OSError as exc:
+        raise SourceError(f"cannot copy the recording run's executive policy {policy} into {out}: {exc}") from None
+    return dest
 
 
 def load_source(dataset: str | None, csv: str | None, *, out: Path, params: dict[str, Any], seed: int,

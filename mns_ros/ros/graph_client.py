@@ -105,6 +105,37 @@ class GraphClient:
         self.poll(lambda: not self.unmatched(topics) and self.motor_client.service_is_ready(), timeout)
         return self.unmatched(topics) + ([] if self.motor_client.service_is_ready() else ["request_grasp service"])
 
+    def wait_inputs_matched(self, nodes, timeout: float) -> list[str]:
+        """Poll the nodes' /diagnostics until each of ``nodes`` reports a publisher matched
+        to every one of its subscriptions (its ``publishers/<topic>`` values): then a grasp
+        event or input published from now on reaches every node that takes it. Returns
+        what is still missing ('stsp: /mns/grasp_event', 'stsa: no /diagnostics')."""
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        latest: dict[str, dict[str, str]] = {}
+
+        def on(msg) -> None:
+            for st in msg.status:
+                latest[st.name.lstrip("/")] = {kv.key: kv.value for kv in st.values}
+
+        def missing() -> list[str]:
+            out = []
+            for n in nodes:
+                values = latest.get(n)
+                if values is None:
+                    out.append(f"{n}: no /diagnostics")
+                    continue
+                out += [f"{n}: {k[len('publishers'):]}" for k, v in values.items()
+                        if k.startswith("publishers/") and v.isdigit() and int(v) < 1]
+            return out
+
+        sub = self.node.create_subscription(DiagnosticArray, "/diagnostics", on, 50)   # 1 Hz per node
+        try:
+            self.poll(lambda: not missing(), timeout)
+            return missing()
+        finally:
+            self.node.destroy_subscription(sub)
+
     # --- collection ----------------------------------------------------------------------
     def _seq(self, seq: int) -> Sequence:
         s = self.sequences.get(int(seq))
