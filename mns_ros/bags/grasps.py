@@ -4,7 +4,9 @@ START..END pair of one ``sequence_id``.
 - :func:`grasps`: the grasps (type, actor, perspective, success, steps, bag times);
 - :func:`grasp_sequences`: each grasp with the messages of chosen topics that belong to it.
   A message whose type has a ``sequence_id`` field (Keypoints, SparseCode, Recognition)
-  belongs to the grasp of that id, whenever it was received (a final code comes after END);
+  belongs to the grasp of that id, whenever it was received: after END (a final code), or
+  before START (topics keep no order with one another: the camera's first retina of a
+  grasp can reach the recorder before the motor node's START that caused it);
   any other message (JointState) belongs to every grasp open when it was received, from its
   START to its END inclusive."""
 from __future__ import annotations
@@ -19,7 +21,7 @@ from .reader import Bag, BagError, BagMessage, open_bag, read_messages
 GRASP_EVENT_TOPIC = "/mns/grasp_event"
 GRASP_EVENT_TYPE = "mns_msgs/msg/GraspEvent"
 ACTORS = ("self", "other")            # GraspEvent.ACTOR_SELF, ACTOR_OTHER
-PHASE_START, PHASE_END = 0, 1         # GraspEvent.PHASE_*
+PHASE_START, PHASE_END, PHASE_RESULT = 0, 1, 2   # GraspEvent.PHASE_*
 
 
 def _name(names: tuple[str, ...], index: int) -> str:
@@ -35,7 +37,7 @@ class Grasp:
     start_ns: int | None = None       # bag (receive) time of START
     end_ns: int | None = None         # bag time of END
     steps: int | None = None          # from END
-    success: bool | None = None       # from END
+    success: bool | None = None       # from RESULT (or END, in bags without RESULT)
     start_event: object = field(default=None, repr=False)
     end_event: object = field(default=None, repr=False)
 
@@ -80,8 +82,15 @@ class _Pairing:
         self.open: dict[int, Grasp] = {}      # started, not ended
         self.latest: dict[int, Grasp] = {}    # newest grasp of each id
 
-    def add(self, timestamp: int, ev) -> Grasp:
+    def add(self, timestamp: int, ev) -> Grasp | None:
         sid = int(ev.sequence_id)
+        if ev.phase == PHASE_RESULT:
+            # the judgement after END (the motor node holds the object first): it sets
+            # success of the grasp of that id; bags of older graphs carry it in END
+            g = self.latest.get(sid)
+            if g is not None:
+                g.success = bool(ev.success)
+            return g
         if ev.phase == PHASE_START:
             g = Grasp(sid, _name(GRASPS, ev.grasp), _name(ACTORS, ev.actor), int(ev.perspective),
                       start_ns=timestamp, start_event=ev)
@@ -132,16 +141,22 @@ def grasp_sequences(bag: Bag | str | Path, topics: Iterable[str],
         return []
     pairing = _Pairing()
     collected: dict[int, dict[str, list[BagMessage]]] = {}   # id(Grasp) -> topic -> messages
+    early: dict[int, list[BagMessage]] = {}                   # sequence_id -> messages before its START
     for m in read_messages(bag, [event_topic] + topics):
         if m.topic == event_topic:
             g = pairing.add(m.timestamp, m.message)
-            collected.setdefault(id(g), {t: [] for t in topics})
+            if g is not None and id(g) not in collected:
+                collected[id(g)] = {t: [] for t in topics}
+                for e in early.pop(g.sequence_id, []):
+                    collected[id(g)][e.topic].append(e)
             continue
         sid = getattr(m.message, "sequence_id", None)
         if sid is not None:
             g = pairing.latest.get(int(sid))
             if g is not None:
                 collected[id(g)][m.topic].append(m)
+            elif sid:
+                early.setdefault(int(sid), []).append(m)
         else:
             for g in pairing.open.values():
                 collected[id(g)][m.topic].append(m)
