@@ -44,6 +44,10 @@ def save_npz(path: str | os.PathLike, kind: str, version: int, arrays: Mapping[s
             np.savez_compressed(f, **payload)
             f.flush()
             os.fsync(f.fileno())
+        # mkstemp makes the file private (0600); give it the mode a plain open() would
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         try:

@@ -14,10 +14,11 @@ Learned by CACLA (mns_ros.motor.training):
   (:func:`reach_step`). It brings the hand to each target of the sequence: pre-grasp,
   grasp, lift.
 - grasp network: the hand. State = the grasp type (one-hot) and the object's size
-  within its range. Action = the closure: 6 synergy values (thumb opposition, thumb
-  proximal, thumb distal, index+middle proximal, index+middle distal, ring+little; see
-  SYNERGIES) that set a hand posture relative to the pre-shape (1/1.5 = a motor's whole
-  range), chosen once when the hand has arrived; the command
+  within its range (on the type's own input, :func:`grasp_state`). Action = the closure:
+  5 synergy values (thumb proximal, thumb distal, index+middle proximal, index+middle
+  distal, ring+little; see SYNERGIES), each how far its fingers close from the
+  pre-shape toward their limit (:func:`closure_target`), chosen once when the hand has
+  arrived; the command
   then moves toward it by at most DQ_HAND per control step for N_CLOSE steps
   (:func:`hand_command`), so the fingers close over 6 steps and squeeze where the object
   stops them. One decision per grasp judged by its outcome: CACLA with gamma = 0 (a
@@ -54,12 +55,12 @@ POS_SCALE, ROT_SCALE = 0.05, 0.5      # coarse error scales
 POS_FINE, ROT_FINE = 0.01, 0.1        # fine error scales (saturate at 1)
 
 N_REACH_STATE = N_ARM + 3 + 3 + 3 + 3 + len(GRASPS)
-N_GRASP_STATE = len(GRASPS) + 1
+N_GRASP_STATE = 2 * len(GRASPS)
 
 # Phase budgets (steps) and tolerances (m, rad) for a target to count as reached.
 PHASES = ("reach", "approach", "grasp", "lift", "done")
-BUDGET = {"reach": 14, "approach": 10, "grasp": N_CLOSE, "lift": 8}
-TOLERANCE = {"reach": (0.012, 0.12), "approach": (0.004, 0.06), "lift": (0.012, 0.12)}
+BUDGET = {"reach": 14, "approach": 12, "grasp": N_CLOSE, "lift": 8}
+TOLERANCE = {"reach": (0.012, 0.12), "approach": (0.0025, 0.05), "lift": (0.012, 0.12)}
 TARGET_OF = {"reach": "pregrasp", "approach": "grasp", "lift": "lift"}
 PRESHAPE_STEPS = 6       # the hand reaches its pre-shape over this many reach steps
 LIFT_RATE = 0.02         # m per step: the lift target rises from the grasp pose to 8 cm
@@ -103,26 +104,30 @@ def reach_step(e_p: np.ndarray, e_r: np.ndarray) -> np.ndarray:
     return DQ_ARM * np.clip(d, 0.025, 1.0)
 
 
-CLOSURE_GAIN = 1.5      # |a| = 1 / CLOSURE_GAIN already spans a motor's whole range
-# The closure's degrees of freedom (hand synergies): thumb opposition, thumb proximal,
-# thumb distal, index and middle proximal together, index and middle distal together,
-# ring and little (pinky). The finger spread (hand_finger) keeps its pre-shape.
-SYNERGIES = np.zeros((N_HAND, 6))
-for _row, _col in ((1, 0), (2, 1), (3, 2), (4, 3), (6, 3), (5, 4), (7, 4), (8, 5)):
+# The closure's degrees of freedom (hand synergies), each closing its motors from the
+# pre-shape toward their upper (closed) limit: thumb proximal, thumb distal, index and
+# middle proximal together, index and middle distal together, ring and little (pinky).
+# The finger spread and the thumb's opposition keep their pre-shape values (a design
+# choice of each grasp type, like the pre-shape itself).
+SYNERGIES = np.zeros((N_HAND, 5))
+for _row, _col in ((2, 0), (3, 1), (4, 2), (6, 2), (5, 3), (7, 3), (8, 4)):
     SYNERGIES[_row, _col] = 1.0
 N_GRASP_ACTION = SYNERGIES.shape[1]
 
 
+def closure_target(a: np.ndarray, preshape: np.ndarray) -> np.ndarray:
+    """The hand posture an action stands for: synergy k closes its motors by the fraction
+    c_k = clip(0.5 + 0.75 a_k, 0, 1) of the way from the pre-shape to the closed limit
+    (a = 0: half closed; a >= 2/3: closed as far as the joints go, a firm squeeze)."""
+    c = np.clip(0.5 + 0.75 * np.clip(a, -1, 1), 0.0, 1.0)
+    frac = SYNERGIES @ c                      # per motor; 0 for motors outside the synergies
+    return preshape + frac * (HI[N_ARM:] - preshape)
+
+
 def hand_command(cmd_hand: np.ndarray, a: np.ndarray, preshape: np.ndarray) -> np.ndarray:
-    """The grasp network's action is a hand posture relative to the pre-shape: a = 0 keeps
-    the pre-shape, a = +-1/CLOSURE_GAIN moves a motor by its whole range; beyond that the
-    joint limit holds (a firm squeeze is a region of actions, not a single corner). The
-    command moves toward that posture by at most DQ_HAND per step (the fingers close
-    over several steps instead of striking the object)."""
-    span = HI[N_ARM:] - LO[N_ARM:]
-    offset = SYNERGIES @ np.clip(a, -1, 1)
-    target = np.clip(preshape + CLOSURE_GAIN * offset * span, LO[N_ARM:], HI[N_ARM:])
-    return cmd_hand + np.clip(target - cmd_hand, -DQ_HAND, DQ_HAND)
+    """Move the hand command toward :func:`closure_target` by at most DQ_HAND per step
+    (the fingers close over several steps instead of striking the object)."""
+    return cmd_hand + np.clip(closure_target(a, preshape) - cmd_hand, -DQ_HAND, DQ_HAND)
 
 
 def size_feature(grasp: str, size) -> float:
@@ -134,9 +139,12 @@ def size_feature(grasp: str, size) -> float:
 
 
 def grasp_state(grasp: int, size_feat: float) -> np.ndarray:
-    """(4,) state of the grasp network: the grasp type (one-hot as +-1, so that every type
-    drives the hidden layer as strongly as the others) and the object's size."""
-    return np.concatenate([2.0 * one_hot(grasp) - 1.0, [size_feat]])
+    """(6,) state of the grasp network: the grasp type (one-hot) and the object's size
+    within its range, given on the grasp type's own input (one-hot x size). The three
+    types' inputs are orthogonal, so learning one grasp moves the others' closures little
+    (with the size on a shared input, all types drifted to the power grasp's closure)."""
+    h = one_hot(grasp)
+    return np.concatenate([h, h * size_feat])
 
 
 @dataclass
@@ -297,7 +305,8 @@ def new_networks(seed: int, n_hidden_reach: int = 64, n_hidden_grasp: int = 64) 
     rng = np.random.default_rng(seed)
     # gamma = 0: each reach step is judged by the progress it makes (the reward is the
     # drop of a logarithmic pose distance); longer horizons learned markedly worse here.
-    reach = CACLA(N_REACH_STATE, N_ARM, n_hidden_reach, alpha_actor=0.001, alpha_critic=0.002,
+    # The updates of a batch of 128 are summed: twice these rates diverged for 4 of 5 seeds.
+    reach = CACLA(N_REACH_STATE, N_ARM, n_hidden_reach, alpha_actor=0.0005, alpha_critic=0.001,
                   gamma=0.0, sigma=0.3, rng=rng, batch_mean=False)
     grasp = CACLA(N_GRASP_STATE, N_GRASP_ACTION, n_hidden_grasp, alpha_actor=0.05, alpha_critic=0.05,
                   gamma=0.0, sigma=0.4, rng=rng)

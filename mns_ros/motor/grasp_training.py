@@ -65,7 +65,7 @@ def grasp_episode(sim: ArmSim, policy: ex.ExecutivePolicy, placement: tasks.Plac
 
 
 def train_grasp(sim: ArmSim, policy: ex.ExecutivePolicy, episodes: int, rng: np.random.Generator,
-                sigma: tuple[float, float] = (0.8, 0.05), progress=None, window: int = 60,
+                sigma: tuple[float, float] = (1.0, 0.05), progress=None, window: int = 60,
                 grasps: tuple[str, ...] = GRASPS) -> list[dict]:
     """Train the grasp network for ``episodes`` physics episodes (grasp types in turn)."""
     policy.explore_reach, policy.explore_grasp = False, True

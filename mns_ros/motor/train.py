@@ -31,8 +31,8 @@ CACLA_VARIANTS = ("var", "plain")
 
 @dataclass
 class Profile:
-    reach_episodes: int = 100_000    # kinematic, 128 in parallel
-    grasp_episodes: int = 1500       # physics
+    reach_episodes: int = 200_000    # kinematic, 128 in parallel
+    grasp_episodes: int = 2400       # physics
     seed: int = 0
     grasp_cacla: str = "var"         # "plain": Algorithm 1 as in the thesis; "var": CACLA+Var
 

@@ -275,6 +275,11 @@ def build_mjcf(demonstrator: bool = False) -> str:
           integrator="implicitfast" gravity="0 0 -9.81"/>
   <visual><global offwidth="640" offheight="480"/><quality shadowsize="0"/>
     <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/></visual>
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.65 0.8" rgb2="0.95 0.95 0.97" width="64" height="64"/>
+    <texture name="floor" type="2d" builtin="checker" rgb1="0.35 0.35 0.38" rgb2="0.42 0.42 0.45" width="64" height="64"/>
+    <material name="floor" texture="floor" texrepeat="12 12"/>
+  </asset>
   <default>
     <joint type="hinge" axis="0 0 1" limited="true"/>
     <default class="arm"><joint damping="0.5" armature="0.02"/></default>
@@ -291,7 +296,8 @@ def build_mjcf(demonstrator: bool = False) -> str:
     <geom name="torso" type="box" size="0.06 0.09 0.12" pos="0.03 0 0.08" contype="0" conaffinity="0" rgba="0.8 0.8 0.82 1"/>
     <geom name="head" type="sphere" size="0.075" pos="-0.01 0 0.33" contype="0" conaffinity="0" rgba="0.9 0.9 0.92 0.3"/>
     {camera_xml("eye", eye_pose())}
-    <camera name="overview" pos="-0.65 0.75 0.45" xyaxes="-0.75 -0.66 0 0.3 -0.34 0.89" fovy="50"/>
+    <camera name="overview" pos="-0.85 -0.2 0.4" xyaxes="0.482 -0.876 0 0.458 0.252 0.852" fovy="50"/>
+    <geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.75" material="floor" contype="0" conaffinity="0"/>
     <light pos="-0.3 0.2 1.2" dir="0 0 -1" diffuse="0.5 0.5 0.5"/>
 """]
     parts.append(_arm_xml(SELF))

@@ -52,14 +52,14 @@ LIFT = 0.08          # lift target: this far above the grasp pose (m)
 PRESHAPE_DEG = {
     "power": (0, 10, 85, 0, 0, 0, 0, 0, 0),      # thumb along the index, clear of the can
     "side": (0, 12, 0, 0, 20, 0, 0, 0, 0),
-    "precision": (0, 59, 30, 60, 10, 0, 10, 0, 0),
+    "precision": (0, 59, 40, 70, 10, 0, 10, 0, 0),
 }
 # A hand-designed closure per grasp type. Not used by the robot (its closure is learned);
 # tests use it to show the scene can hold each object at all.
 REFERENCE_CLOSURE_DEG = {
     "power": (0, 10, 85, 60, 90, 90, 90, 90, 115),
     "side": (0, 12, 35, 20, 23, 0, 0, 0, 0),
-    "precision": (0, 59, 30, 92, 63, 16, 58, 15, 0),
+    "precision": (0, 59, 40, 90, 63, 16, 58, 15, 0),
 }
 
 
@@ -133,13 +133,14 @@ def grasp_point(grasp: str, size) -> np.ndarray:
     """Where the object's centre sits in the hand frame when grasped (m)."""
     size = np.asarray(size, dtype=float)
     if grasp == "power":
-        # palm against the can, 1.5 cm above its centre (the little finger clears the table)
-        return np.array([-0.015, 0.015, size[0] + 0.014])
+        # palm against the can at its centre height, the thumb along the index above it
+        return np.array([-0.015, 0.0, size[0] + 0.004])
     if grasp == "precision":
         # the fingertips meet a little above the ball's equator, clear of the table
         return np.array([0.046, -0.021, 0.050 + (size[0] - 0.015)])
-    # side: the face on the index finger fixed, the top edge 0.3 cm below the palm
-    return (np.array([0.045, -0.055, 0.022]) - CARD_NORMAL_HAND * (size[1] - 0.006)
+    # side: the face 3 mm off the side of the index finger (the thumb presses it there),
+    # the top edge 0.3 cm below the palm
+    return (np.array([0.045, -0.055, 0.022]) + CARD_NORMAL_HAND * 0.003 - CARD_NORMAL_HAND * (size[1] - 0.006)
             + np.array([0.0, 0.0, size[2] - 0.025]))
 
 
