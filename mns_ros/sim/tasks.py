@@ -138,9 +138,9 @@ def grasp_point(grasp: str, size) -> np.ndarray:
     if grasp == "precision":
         # the fingertips meet a little above the ball's equator, clear of the table
         return np.array([0.046, -0.021, 0.050 + (size[0] - 0.015)])
-    # side: the face 3 mm off the side of the index finger (the thumb presses it there),
+    # side: the face 6 mm off the side of the index finger (the thumb presses it there),
     # the top edge 0.3 cm below the palm
-    return (np.array([0.045, -0.055, 0.022]) + CARD_NORMAL_HAND * 0.003 - CARD_NORMAL_HAND * (size[1] - 0.006)
+    return (np.array([0.045, -0.055, 0.022]) + CARD_NORMAL_HAND * 0.006 - CARD_NORMAL_HAND * (size[1] - 0.006)
             + np.array([0.0, 0.0, size[2] - 0.025]))
 
 
