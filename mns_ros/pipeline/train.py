@@ -44,7 +44,9 @@ from .evaluate import Codes, assoc_stats, evaluate_mind, stats
 from .inference import AreaCoder, Encoding, Mind, Readout, bits
 from .rundir import CURVES_KIND, CURVES_VERSION, FILES, FORMAT_VERSION, RunDir
 
-SELECTION = "best on the train set by phase-2 patSucc B, then bitSucc B, MSE B, patSucc F, bitSucc F, MSE F"
+SELECTION = ("best on the train set: grasp type recognised from the mirror code of every train view "
+             "(instances pruned away from BAL's pairs included), then phase-2 patSucc B, bitSucc B, MSE B, "
+             "patSucc F, bitSucc F, MSE F")
 
 
 class TrainError(ValueError):
@@ -168,6 +170,15 @@ def prune_pairs(motor_codes: np.ndarray, visual_codes: np.ndarray, rows: np.ndar
     return np.array(keep, dtype=np.int64)
 
 
+def recognition_per_net(bal: BAL, Y: np.ndarray, truth: np.ndarray, readout: Readout, k: int) -> np.ndarray:
+    """(n_nets,) share of the visual codes Y (P, n_y) whose mirror code (k-WTA of each
+    net's x^B) the read-out assigns to the grasp type ``truth`` (P,)."""
+    _, x_B = bal.backward(Y)
+    mirror = kwta_indices(-x_B, k)
+    rec = np.array([[readout.from_mirror(a)[0] for a in net] for net in mirror])
+    return (rec == np.asarray(truth)[None, :]).mean(axis=1)
+
+
 def _mirror_over_nets(bal: BAL, codes: Codes, rows: np.ndarray, readout: Readout, k: int) -> dict:
     """Per perspective, mean and std over all nets of the held-out (or train) mirror
     measures (the live net's are in metrics.mirror)."""
@@ -179,10 +190,9 @@ def _mirror_over_nets(bal: BAL, codes: Codes, rows: np.ndarray, readout: Readout
     for p, deg in enumerate(PERSPECTIVES):
         _, x_B = bal.backward(codes.stsp_bits(rows, p))           # (nets, P, 144)
         m = association_measures(x_B, X)
-        mirror = kwta_indices(-x_B, k)                             # (nets, P, k)
-        rec = np.array([[readout.from_mirror(a)[0] for a in net] for net in mirror])
+        rec = recognition_per_net(bal, codes.stsp_bits(rows, p), g, readout, k)
         out[str(deg)] = {"pat_succ": stats(m["pat_succ"]), "bit_succ": stats(m["bit_succ"]),
-                         "recognition": stats((rec == g[None, :]).mean(axis=1))}
+                         "recognition": stats(rec)}
     return out
 
 
@@ -284,16 +294,20 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
     if len(test):
         ev["phase2"]["heldout"] = bal.evaluate(*pairs(test, 2))
     e2 = ev["phase2"]["train"]
+    motor_readout = Readout(Xall[train].astype(np.uint8), ds.grasp[train], np.zeros((1, len(GRASPS))),
+                            np.zeros((1, len(PERSPECTIVES))))
+    rec_train = recognition_per_net(bal, Yall[train].reshape(-1, stsp.n_units),
+                                    np.repeat(ds.grasp[train], len(PERSPECTIVES)), motor_readout, f5.k)
     order = np.lexsort((e2["mse_F"], -e2["bit_succ_F"], -e2["pat_succ_F"], e2["mse_B"],
-                        -e2["bit_succ_B"], -e2["pat_succ_B"]))
+                        -e2["bit_succ_B"], -e2["pat_succ_B"], -rec_train))
     live = int(order[0])
     pf = bal.select(live)
     pf.meta = {"selected_from": live, "nets_trained": bal.n_nets, "selection": SELECTION,
                "k_x": f5.k, "k_y": stsp.k, "phase1_epochs": P["bal.phase1_epochs"],
                "phase2_epochs": P["bal.phase2_epochs"]}
     durations["bal"] = time.perf_counter() - t0
-    say(f"level 3: live net {live} (phase 2, train: patSucc B {e2['pat_succ_B'][live]:.3f}, "
-        f"F {e2['pat_succ_F'][live]:.3f})")
+    say(f"level 3: live net {live} (train: recognition {rec_train[live]:.3f}, phase-2 patSucc B "
+        f"{e2['pat_succ_B'][live]:.3f}, F {e2['pat_succ_F'][live]:.3f})")
 
     # ---------------------------------------------------------------- level 4: STSa
     t0 = time.perf_counter()
@@ -366,6 +380,7 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
         bal_stats[ph] = entry
     bal_stats["phase1"]["converged"] = _converged(h1)
     bal_stats["phase2"]["self_view"] = assoc_stats(ev["phase2"]["self_view"])
+    bal_stats["train_recognition_per_net"] = [float(r) for r in rec_train]
     bal_stats["live"] = metrics["bal"]["live"]
     metrics["bal"] = bal_stats
     metrics["mirror"]["nets"] = {name: _mirror_over_nets(bal, codes, rows_, readout, f5.k)
