@@ -3,13 +3,15 @@
 the demonstrator's held-out grasps from four perspectives):
 
 - the bag holds what the demo saw (independent reader, the demo's own report);
-- its visual input and grasp events, played by `mns play` into a fresh graph without the
-  simulator and the motor node (camera, f5, stsp, bal_pf, stsa on the same run), give the
-  same final /f5/mirror codes and /mns/recognition as were recorded - and the same codes
-  of every map, live steps included, with the same simulation-time stamps;
+- its visual input (the keypoints, into the camera; or the retina, /stsp/input, into STSp)
+  with the joint states and grasp events, played by `mns play` into a fresh graph without
+  the simulator and the motor node (the same run), gives the same final /f5/mirror codes
+  and /mns/recognition as were recorded - and the same codes of every map, live steps
+  included, with the same simulation-time stamps;
 - `mns train --from-bag` makes a run of the robot's own grasps in it (exactly the
   sequences F5 and STSp saw), and the graph runs on that run;
-- an interrupted demo finishes its bag; a killed one leaves what it flushed readable;
+- an interrupted demo finishes its bag (sqlite3, read back by rosbags); a killed one
+  leaves what it flushed readable;
 - bad bags are one error line and exit status 2 for every verb that reads them.
 Graphs run one at a time (each test starts and stops its own)."""
 from __future__ import annotations
@@ -35,8 +37,15 @@ from mns_ros.ros.graph_client import STREAM_TOPICS, GraphClient, Sequence
 from test_graph import Up, alive, diagnostics
 
 MNS = str(Path(sys.executable).with_name("mns"))
-REPLAY_NODES = ("camera", "f5", "stsp", "bal_pf", "stsa")
-PLAYED = ("/arm/keypoints", "/joint_states", "/mns/grasp_event")   # the graph's inputs from the body
+# The two ways to replay the visual input (docs/BAGS.md): the keypoints, which the camera
+# projects again, or the retina (/stsp/input) straight into STSp; with the joint states
+# (into F5) and the grasp events. Nodes started, topics played, playback rate.
+REPLAYS = {
+    "keypoints": (("camera", "f5", "stsp", "bal_pf", "stsa"),
+                  ("/arm/keypoints", "/joint_states", "/mns/grasp_event"), "2"),
+    "retina": (("f5", "stsp", "bal_pf", "stsa"),
+               ("/stsp/input", "/joint_states", "/mns/grasp_event"), "4"),
+}
 OUTPUTS = ("/stsp/input",) + tuple("/" + t for t in STREAM_TOPICS) + ("/mns/recognition",)
 SELF, OTHER = 0, 1
 
@@ -152,13 +161,23 @@ def test_the_demo_bag_holds_what_the_demo_saw(demo_recording, mns):
     assert info.returncode == 0, info.stderr
     doc = json.loads(info.stdout)
     assert doc["finished"]
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 8 and meta["storage_identifier"] == "mcap"       # the default storage
+    assert meta["relative_file_paths"] == [f"{bag.name}.mcap"] and meta["message_count"] == doc["message_count"]
     counts = {t["name"]: t["count"] for t in doc["topics"]}
     assert set(counts) == set(RECORD_TOPICS) and all(counts.values()), counts
     assert [(g["sequence_id"], g["grasp"], g["actor"], g["perspective"], g["steps"], g["complete"])
             for g in doc["grasps"]] == [(r["seq"], GRASP_NAMES[r["grasp"]], ("self", "other")[r["actor"]],
                                          r["perspective"], r["steps"], True) for r in rows]
-    # every visual step the demo saw: four perspectives of each own grasp, one of each observed
-    assert counts["/stsp/input"] == sum(r["steps"] * (4 if r["actor"] == SELF else 1) for r in rows)
+    # every visual step the demo saw, once: four perspectives of each own grasp, one of each
+    # observed grasp (a step after END that the gates retract may be there too: docs/GRAPH.md)
+    from mns_ros.bags.reader import read_messages
+    steps = {r["seq"]: r["steps"] for r in rows}
+    seen = [(m.message.sequence_id, m.message.perspective, m.message.step)
+            for m in read_messages(bag, ["/stsp/input"])]
+    inside = [k for k in seen if k[2] < steps[k[0]]]
+    assert len(inside) == len(set(inside)) == sum(r["steps"] * (4 if r["actor"] == SELF else 1) for r in rows)
+    assert all(k[2] == steps[k[0]] for k in seen if k not in set(inside)), sorted(set(seen) - set(inside))
 
     with AnyReader([bag]) as reader:                    # an independent reader
         assert {c.topic: c.msgcount for c in reader.connections} == counts
@@ -175,23 +194,26 @@ def test_the_demo_bag_holds_what_the_demo_saw(demo_recording, mns):
 
 
 # -------------------------------------------------------------------------- the replay
+@pytest.mark.parametrize("visual", sorted(REPLAYS))
 def test_replaying_the_visual_input_reproduces_the_mirror_codes_and_recognitions(
-        demo_recording, graph_run, ros_node, processes, tmp_path):
+        visual, demo_recording, graph_run, ros_node, processes, tmp_path):
+    nodes, played, rate = REPLAYS[visual]
     bag = demo_recording.bag
     recorded = recorded_sequences(bag)
     observed = [s for s in recorded.values() if s.actor == OTHER]
     assert len(observed) == 12 and len(recorded) == 18
     spin = lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t)  # noqa: E731
-    with graph_up(tmp_path, graph_run.path, only=REPLAY_NODES) as up:
+    with graph_up(tmp_path, graph_run.path, only=nodes) as up:
         client = GraphClient(ros_node, graph_run.encoding().joint_names, spin_once=spin)
-        assert client.poll(lambda: not client.unmatched(OUTPUTS), 30), client.unmatched(OUTPUTS)
+        outputs = [t for t in OUTPUTS if t not in played]          # of the graph, before playing
+        assert client.poll(lambda: not client.unmatched(outputs), 30), client.unmatched(outputs)
         # Playback waits for a subscriber on every played topic; /clock has none in the
         # graph, so it starts when this test subscribes to /clock: once every node of the
         # graph has matched the player's publishers (their /diagnostics say so).
         log = open(tmp_path / "play.log", "w")
-        player = processes(MNS, "play", str(bag), "--topics", *PLAYED, "/clock", "--rate", "2",
+        player = processes(MNS, "play", str(bag), "--topics", *played, "/clock", "--rate", rate,
                            "--wait-for-subscribers", stdout=log, stderr=subprocess.STDOUT)
-        missing = client.wait_inputs_matched(REPLAY_NODES, 60)
+        missing = client.wait_inputs_matched(nodes, 60)
         assert not missing, (missing, (tmp_path / "play.log").read_text())
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
@@ -296,13 +318,13 @@ def test_a_bag_trained_run_drives_the_graph(bag_run, ros_node, tmp_path):
 
 # ------------------------------------------------------------- an interrupted or killed demo
 @contextmanager
-def demo_recording_to(tmp_path, run, bag, ros_node):
+def demo_recording_to(tmp_path, run, bag, ros_node, *options: str):
     """`mns demo --record bag` in the background, with the PIDs of its seven nodes (from
     their /diagnostics): a demo killed with SIGKILL leaves them running, so they are
     stopped here by PID whatever happens."""
     log = open(tmp_path / "demo.log", "w")
     demo = subprocess.Popen([MNS, "demo", "--run", str(run), "--instances", "1", "--rate", "4",
-                             "--record", str(bag), "--log-dir", str(tmp_path / "logs")],
+                             "--record", str(bag), *options, "--log-dir", str(tmp_path / "logs")],
                             stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     demo.pids = {}
     try:
@@ -342,11 +364,14 @@ def _wait_for_grasps(bag: Path, n: int, proc, timeout: float = 120.0) -> bool:
 
 
 def test_an_interrupted_demo_finishes_its_bag(graph_run, tmp_path, ros_node):
+    """Ctrl-C mid-demo, recording to sqlite3 (the storage on request)."""
+    from rosbags.highlevel import AnyReader
+
     from mns_ros.bags.grasps import grasps
     from mns_ros.bags.reader import open_bag
 
     bag = tmp_path / "bag"
-    with demo_recording_to(tmp_path, graph_run.path, bag, ros_node) as demo:
+    with demo_recording_to(tmp_path, graph_run.path, bag, ros_node, "--storage", "sqlite3") as demo:
         assert _wait_for_grasps(bag, 1, demo), (tmp_path / "demo.log").read_text()
         demo.send_signal(signal.SIGINT)                   # Ctrl-C
         assert demo.wait(60) == 130, (tmp_path / "demo.log").read_text()
@@ -356,6 +381,17 @@ def test_an_interrupted_demo_finishes_its_bag(graph_run, tmp_path, ros_node):
     opened = open_bag(bag)
     assert opened.finished and (bag / "metadata.yaml").is_file()
     assert sum(g.complete for g in grasps(opened)) >= 1
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 8 and meta["storage_identifier"] == "sqlite3"
+    assert meta["relative_file_paths"] == ["bag.db3"]
+    with AnyReader([bag]) as reader:                    # an independent reader
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        types = {c.topic: c.msgtype for c in reader.connections}
+        events = [reader.deserialize(raw, c.msgtype) for c, _, raw in
+                  reader.messages([c for c in reader.connections if c.topic == "/mns/grasp_event"])]
+    assert set(counts) == set(RECORD_TOPICS) and counts == {t: i.count for t, i in opened.topics.items()}
+    assert types["/mns/grasp_event"] == "mns_msgs/msg/GraspEvent" and types["/joint_states"] == "sensor_msgs/msg/JointState"
+    assert len(events) == counts["/mns/grasp_event"] >= 3                     # START, END, RESULT of one
 
 
 def test_a_killed_demo_leaves_a_readable_bag(graph_run, tmp_path, ros_node, mns):
@@ -491,7 +527,9 @@ def test_bad_bags_are_one_error_line_for_every_verb(demo_recording, graph_run, t
 
 def test_demo_record_refuses_an_existing_path_and_a_missing_folder(graph_run, tmp_path, mns):
     (tmp_path / "taken").mkdir()
-    for path, fragment in ((tmp_path / "taken", "exists already"), (tmp_path / "no" / "bag", "no directory")):
-        out = mns("demo", "--run", str(graph_run.path), "--record", str(path))
+    for argv, fragment in ((["--record", str(tmp_path / "taken")], "exists already"),
+                           (["--record", str(tmp_path / "no" / "bag")], "no directory"),
+                           (["--storage", "sqlite3"], "--storage needs --record")):
+        out = mns("demo", "--run", str(graph_run.path), *argv)
         lines = out.stderr.strip().splitlines()
         assert out.returncode == 2 and len(lines) == 1 and fragment in lines[0], out.stderr

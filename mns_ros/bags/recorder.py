@@ -206,6 +206,12 @@ def record(path: str | Path, topics: Sequence[str] | None = None, storage: str =
                 executor.spin_once(timeout_sec=0.05)
             except ExternalShutdownException:
                 break
+            except Exception:
+                # A callback that ran as the context was being shut down from outside
+                # (discovery on a dead context raises RCLError): that is a stop too.
+                if not context.ok():
+                    break
+                raise
             if ready is not None and not ready.is_set() and recorder.wanted is not None \
                     and not recorder.unmatched():
                 ready.set()

@@ -65,7 +65,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--timeout", type=float, default=120.0, metavar="S",
                    help="seconds one grasp may take before the demo gives up (default 120)")
     p.add_argument("--record", metavar="BAG", help="record the graph's topics during the grasps into this "
-                   "new rosbag2 bag (MCAP; docs/BAGS.md lists the topics)")
+                   "new rosbag2 bag (docs/BAGS.md lists the topics)")
+    p.add_argument("-s", "--storage", choices=("mcap", "sqlite3"), default=None,
+                   help="with --record: the bag's storage format (default mcap)")
     p.add_argument("--json", action="store_true", help="print the results as one JSON line last")
     p.add_argument("--figure", metavar="PNG", help="where the picture of the codes goes (default: "
                    "mirror_codes.png in the log folder)")
@@ -78,6 +80,8 @@ def _check_args(args) -> None:
         raise CliError(f"--instances must be >= 0, got {args.instances}")
     if args.own < 0:
         raise CliError(f"--own must be >= 0, got {args.own}")
+    if args.storage and not args.record:
+        raise CliError("--storage needs --record BAG")
     if args.record:
         if os.path.lexists(args.record):
             raise CliError(f"--record {args.record}: exists already; a bag is never written over")
@@ -269,7 +273,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"graph up after {time.monotonic() - t_start:.1f} s: {len(graph.children)} nodes; "
                   f"{len(grasps)} grasps at {args.rate:g}x real time", flush=True)
             if args.record:
-                recording = _start_recording(args.record, node, rd)
+                recording = _start_recording(args.record, args.storage or "mcap", node, rd)
             live = Live(client, mind, tty)
             client.on_message = live.on_message
             section = None
@@ -299,6 +303,8 @@ def run(args: argparse.Namespace) -> int:
         print("\nmns demo: interrupted", flush=True)
         if recorded is not None:
             print(recorded["line"], flush=True)
+        for failure in failures:
+            print(f"mns demo: {failure}", flush=True)
         return 130
     print("\nrecognition of the grasp type from the mirror code (F5 evoked by sight) and from STSa:")
     print(_summary(rows))
@@ -324,16 +330,17 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _start_recording(path: str, node, rd):
-    """Record RECORD_TOPICS into ``path`` from now on; returns once every topic is recorded
-    from each of its publishers (CliError, exit 1, if that does not happen in 30 s)."""
+def _start_recording(path: str, storage: str, node, rd):
+    """Record RECORD_TOPICS into ``path`` (``storage``: mcap or sqlite3) from now on;
+    returns once every topic is recorded from each of its publishers (CliError, exit 1, if
+    that does not happen in 30 s)."""
     from ..bags.recorder import BackgroundRecording
 
     def log(line: str) -> None:              # the per-topic lines would drown the demo
         if line.startswith(("warning", "not recording")):
             print(f"mns demo: recorder: {line}", flush=True)
 
-    recording = BackgroundRecording(path, RECORD_TOPICS, log=log, custom_data={
+    recording = BackgroundRecording(path, RECORD_TOPICS, log=log, storage=storage, custom_data={
         "mns_ros.recorded_by": "mns demo", "mns_ros.run_dir": str(rd.path)}).start()
     if not recording.wait_ready(30.0):
         if recording.running:
@@ -345,7 +352,7 @@ def _start_recording(path: str, node, rd):
             recording.finish()
         except (ValueError, RuntimeError) as exc:
             raise CliError(f"--record {path}: {exc}", code=1) from None
-    print(f"recording {len(RECORD_TOPICS)} topics to {path}", flush=True)
+    print(f"recording {len(RECORD_TOPICS)} topics to {path} ({storage})", flush=True)
     return recording
 
 
