@@ -375,6 +375,8 @@ def _one_grasp(client, graph, live, mind, actor, g, p, placement, label, timeout
     try:
         seq = client.request(g, actor, p, placement, timeout=30)
     except RuntimeError as exc:
+        if not client.node.context.ok():        # Ctrl-C or SIGTERM shut rclpy down meanwhile
+            raise KeyboardInterrupt from None
         failures.append(f"{who} {GRASP_NAMES[g]} at {p} deg: {exc}")
         print(f"{head}  not performed: {exc}", flush=True)
         return None

@@ -9,7 +9,10 @@ from typing import Iterator
 @contextmanager
 def cli_node(purpose: str) -> Iterator["rclpy.node.Node"]:  # noqa: F821
     """Yield a node named ``_mns_<purpose>_<pid>`` (the leading underscore hides it, as
-    ros2cli hides its own). Ctrl-C ends the block with KeyboardInterrupt."""
+    ros2cli hides its own). Ctrl-C or SIGTERM (rclpy's handler shuts the context down)
+    ends the block with KeyboardInterrupt - also when what was running at that moment
+    fails with an RCLError on the dead context instead of ExternalShutdownException (a
+    wait set or timer created just after the shutdown)."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
@@ -18,6 +21,10 @@ def cli_node(purpose: str) -> Iterator["rclpy.node.Node"]:  # noqa: F821
     try:
         yield node
     except ExternalShutdownException:
+        raise KeyboardInterrupt from None
+    except RuntimeError:            # rclpy's RCLError is one
+        if rclpy.ok():
+            raise
         raise KeyboardInterrupt from None
     finally:
         node.destroy_node()
