@@ -8,7 +8,7 @@ from mns_msgs.msg import Keypoints, SparseCode
 from sensor_msgs.msg import JointState
 
 from mns_ros.nodes.convert import (BadMessage, activity_image, code_bits, joint_vector, keypoint_array,
-                                   make_code, retina_array)
+                                   keypoints_actor, make_code, retina_array)
 
 NAMES = [f"j{i}" for i in range(16)]
 RANGE = np.tile([-1.0, 3.0], (16, 1))
@@ -37,6 +37,8 @@ def test_keypoints_and_retina_checks():
     assert cause(retina_array, Keypoints(retina=[0.5] * 39)) == "wrong_length"
     assert cause(retina_array, Keypoints(retina=[float("nan")] * 40)) == "nan"
     assert cause(retina_array, Keypoints(retina=[2.0] * 40)) == "out_of_range"
+    assert keypoints_actor(Keypoints(actor=Keypoints.ACTOR_OTHER)) == 1
+    assert cause(keypoints_actor, Keypoints(actor=2)) == "bad_actor"
 
 
 def test_code_round_trip_and_checks():

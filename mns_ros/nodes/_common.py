@@ -20,6 +20,14 @@ SHIPPED_RUN = os.path.join("runs", "default")
 PHASES = (GraspEvent.PHASE_START, GraspEvent.PHASE_END, GraspEvent.PHASE_RESULT)
 
 
+def activity_params(activations: str, image_topic: str) -> tuple[Param, ...]:
+    """The parameters every map node has for showing its activity: ``activations`` says
+    what fills SparseCode.activations, ``image_topic`` where the mono8 picture goes."""
+    return (Param("publish_activations", True, f"fill SparseCode.activations with {activations}"),
+            Param("activity_image", True, f"publish {image_topic} (sensor_msgs/Image mono8)"),
+            Param("image_scale", 8, "pixels per unit side in the activity picture", range=(1, 64)))
+
+
 # --- the trained run ---------------------------------------------------------------------
 def shipped_run_dir() -> str:
     """The run the repository ships (made by ``mns train``): ``runs/default`` of a source
@@ -72,8 +80,8 @@ def seconds_to_ns(t: float) -> int:
 
 
 # --- grasp events ------------------------------------------------------------------------
-def check_event(msg: GraspEvent) -> None:
-    """BadMessage naming the first field of a GraspEvent that is out of its range."""
+def check_event(msg: GraspEvent) -> GraspEvent:
+    """``msg``, or BadMessage naming the first field of a GraspEvent that is out of its range."""
     if msg.phase not in PHASES:
         raise BadMessage("bad_event", f"GraspEvent phase {msg.phase}, expected 0 (START), 1 (END) or 2 (RESULT)")
     if msg.grasp >= len(GRASPS):
@@ -85,6 +93,7 @@ def check_event(msg: GraspEvent) -> None:
                                       f"{', '.join(map(str, PERSPECTIVES))}")
     if msg.sequence_id == 0:
         raise BadMessage("bad_event", "GraspEvent sequence_id 0 (ids start at 1)")
+    return msg
 
 
 class GatedStream:
@@ -112,10 +121,7 @@ class GatedStream:
         node.create_timer(min(0.1, end_timeout / 2), self._expire)
 
     def event(self, msg: GraspEvent) -> None:
-        try:
-            check_event(msg)
-        except BadMessage as exc:
-            self.node.drop(exc.cause, str(exc))
+        if self.node.parse(check_event, msg) is None:
             return
         if msg.phase == GraspEvent.PHASE_RESULT or not self.want(msg):
             return

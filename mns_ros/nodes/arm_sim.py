@@ -151,10 +151,8 @@ class ArmSimNode(MnsNode):
 
     # --- commands ------------------------------------------------------------------------
     def _on_command(self, actor: str, msg: JointState) -> None:
-        try:
-            q = command_targets(msg, self.names, self.sim.targets(actor))
-        except BadMessage as exc:
-            self.drop(exc.cause, str(exc))
+        q = self.parse(command_targets, msg, self.names, self.sim.targets(actor))
+        if q is None:
             return
         self.sim.set_targets(q, actor)
         self.count(f"commands_{actor}")

@@ -17,18 +17,16 @@ from mns_msgs.msg import SparseCode
 from sensor_msgs.msg import Image
 
 from ..ros.qos import IMAGES, STREAM
-from ._common import RUN_DIR, loading, run_dir
+from ._common import RUN_DIR, activity_params, loading, run_dir
 from .base import MnsNode, Param, run
-from .convert import BadMessage, activity_image, code_active, make_code
+from .convert import activity_image, code_active, make_code
 
 
 class BalPfNode(MnsNode):
     DEFAULT_NAME = "bal_pf"
     PARAMS = (
         RUN_DIR,
-        Param("publish_activations", True, "fill SparseCode.activations with x^B (mirror) and y^F (expected)"),
-        Param("activity_image", True, "publish f5/mirror/activity (sensor_msgs/Image mono8)"),
-        Param("image_scale", 8, "pixels per unit side in the activity picture", range=(1, 64)),
+        *activity_params("x^B (mirror) and y^F (expected)", "f5/mirror/activity"),
     )
 
     def __init__(self, name: str | None = None, **kwargs):
@@ -51,10 +49,8 @@ class BalPfNode(MnsNode):
         self.get_logger().info(f"PF BAL {pf.n_x}-{pf.n_h}-{pf.n_y} from {rd.path}")
 
     def _on_stsp(self, msg: SparseCode) -> None:
-        try:
-            active = code_active(msg, "STSp", *self.stsp_shape)
-        except BadMessage as exc:
-            self.drop(exc.cause, str(exc))
+        active = self.parse(code_active, msg, "STSp", *self.stsp_shape)
+        if active is None:
             return
         x_B, mirror = self.mind.mirror(active)
         rows, cols, _ = self.f5_shape
@@ -65,10 +61,8 @@ class BalPfNode(MnsNode):
         self.count("mirror_codes")
 
     def _on_f5(self, msg: SparseCode) -> None:
-        try:
-            active = code_active(msg, "F5", *self.f5_shape)
-        except BadMessage as exc:
-            self.drop(exc.cause, str(exc))
+        active = self.parse(code_active, msg, "F5", *self.f5_shape)
+        if active is None:
             return
         y_F, expected = self.mind.expected_visual(active)
         rows, cols, _ = self.stsp_shape

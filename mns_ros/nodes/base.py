@@ -17,6 +17,8 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from .convert import BadMessage
+
 WARN_PERIOD_S = 10.0        # at most one warning per cause in this period
 DIAGNOSTICS_PERIOD_S = 1.0
 
@@ -125,6 +127,15 @@ class MnsNode(Node):
                 raise ParameterError(f"parameter '{p.name}' = {value!r}: {problem}")
             values[p.name] = value
         return SimpleNamespace(**values)
+
+    def parse(self, convert: Callable[..., Any], *args: Any) -> Any:
+        """``convert(*args)``, or None after dropping the message when it raises
+        BadMessage (the one place a callback turns a bad message into a counted drop)."""
+        try:
+            return convert(*args)
+        except BadMessage as exc:
+            self.drop(exc.cause, str(exc))
+            return None
 
     def count(self, what: str, n: int = 1) -> None:
         self.stats[what] = self.stats.get(what, 0) + n

@@ -32,7 +32,7 @@ from ..data.dataset import GRASPS, PERSPECTIVES
 from ..ros.qos import EVENTS, STREAM
 from ._common import resolve_run_dir, time_msg
 from .base import MnsNode, Param, StartupError, run
-from .convert import BadMessage, joint_positions, stamp_ns
+from .convert import joint_positions, stamp_ns
 
 ACTORS = ("self", "other")
 PREFIX = {"self": "", "other": "demonstrator/"}
@@ -183,10 +183,8 @@ class CaclaMotorNode(MnsNode):
         self.pose[actor] = (stamp_ns(msg.header.stamp), np.array([p.x, p.y, p.z]), yaw)
 
     def _on_joints(self, actor: str, msg: JointState) -> None:
-        try:
-            q = joint_positions(msg, self.names)
-        except BadMessage as exc:
-            self.drop(exc.cause, str(exc))
+        q = self.parse(joint_positions, msg, self.names)
+        if q is None:
             return
         t = stamp_ns(msg.header.stamp)
         self.latest_q[actor], self.latest_t[actor] = q, t

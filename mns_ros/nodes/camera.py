@@ -21,7 +21,7 @@ from ..data.dataset import PERSPECTIVES
 from ..ros.qos import EVENTS, STREAM
 from ._common import RUN_DIR, GatedStream, loading, run_dir, time_msg
 from .base import MnsNode, Param, StartupError, run
-from .convert import BadMessage, keypoint_array, stamp_ns
+from .convert import keypoint_array, keypoints_actor, stamp_ns
 
 
 def eye_of(meta: dict):
@@ -80,15 +80,11 @@ class CameraNode(MnsNode):
         self.get_logger().info(f"projecting onto {which}, rescaled by {rd.file('encoding.json')}")
 
     def _on_keypoints(self, msg: Keypoints) -> None:
-        try:
-            points = keypoint_array(msg)
-        except BadMessage as exc:
-            self.drop(exc.cause, str(exc))
+        points = self.parse(keypoint_array, msg)
+        actor = None if points is None else self.parse(keypoints_actor, msg)
+        if actor is None:
             return
-        if msg.actor > Keypoints.ACTOR_OTHER:
-            self.drop("bad_actor", f"Keypoints actor {msg.actor}, expected 0 (SELF) or 1 (OTHER)")
-            return
-        self.stream.input(stamp_ns(msg.header.stamp), (points, int(msg.actor), int(msg.perspective)))
+        self.stream.input(stamp_ns(msg.header.stamp), (points, actor, int(msg.perspective)))
 
     def retina(self, points: np.ndarray, actor: int, perspective: int) -> list[tuple[int, np.ndarray]]:
         return retina_views(self.eye, self.axis, self.encoding, points, actor, perspective)

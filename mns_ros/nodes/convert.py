@@ -73,6 +73,13 @@ def retina_array(msg: Keypoints) -> np.ndarray:
     return r
 
 
+def keypoints_actor(msg: Keypoints) -> int:
+    """The actor of a Keypoints message: 0 (SELF) or 1 (OTHER)."""
+    if msg.actor > Keypoints.ACTOR_OTHER:
+        raise BadMessage("bad_actor", f"Keypoints actor {msg.actor}, expected 0 (SELF) or 1 (OTHER)")
+    return int(msg.actor)
+
+
 # --- sparse codes ------------------------------------------------------------------------
 def code_bits(msg: SparseCode, area: str, rows: int, cols: int) -> np.ndarray:
     """The binary code (rows*cols,) of a SparseCode from ``area`` on a rows x cols map."""

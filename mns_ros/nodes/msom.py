@@ -20,9 +20,9 @@ from mns_msgs.msg import GraspEvent, Keypoints, SparseCode
 from sensor_msgs.msg import Image, JointState
 
 from ..ros.qos import EVENTS, IMAGES, STREAM
-from ._common import RUN_DIR, GatedStream, loading, run_dir, time_msg
+from ._common import GatedStream, RUN_DIR, activity_params, loading, run_dir, time_msg
 from .base import MnsNode, Param, run
-from .convert import BadMessage, activity_image, joint_positions, make_code, retina_array, stamp_ns
+from .convert import activity_image, joint_positions, keypoints_actor, make_code, retina_array, stamp_ns
 
 AREAS = ("F5", "STSp")
 
@@ -33,9 +33,7 @@ class MsomNode(MnsNode):
         Param("area", "F5", "which map: F5 (motor, from joint_states) or STSp (visual, from stsp/input)",
               choices=AREAS),
         RUN_DIR,
-        Param("publish_activations", True, "fill SparseCode.activations with the map's activity exp(-d)"),
-        Param("activity_image", True, "publish <area>/activity (sensor_msgs/Image mono8)"),
-        Param("image_scale", 8, "pixels per unit side in the activity picture", range=(1, 64)),
+        *activity_params("the map's activity exp(-d)", "<area>/activity"),
         Param("end_timeout", 1.0, "seconds to wait for a sequence's last inputs after its END",
               range=(0.01, 60.0)),
     )
@@ -68,25 +66,20 @@ class MsomNode(MnsNode):
 
     # --- inputs --------------------------------------------------------------------------
     def _on_joints(self, msg: JointState) -> None:
-        try:
-            s = self.encoding.motor(joint_positions(msg, self.encoding.joint_names))
-        except BadMessage as exc:
-            self.drop(exc.cause, str(exc))
+        q = self.parse(joint_positions, msg, self.encoding.joint_names)
+        if q is None:
             return
+        s = self.encoding.motor(q)
         t = stamp_ns(msg.header.stamp)
         self.stream.input(t, (t, None, None, s))
 
     def _on_retina(self, msg: Keypoints) -> None:
-        try:
-            r = retina_array(msg)
-        except BadMessage as exc:
-            self.drop(exc.cause, str(exc))
-            return
-        if msg.actor > Keypoints.ACTOR_OTHER:
-            self.drop("bad_actor", f"Keypoints actor {msg.actor}, expected 0 (SELF) or 1 (OTHER)")
+        r = self.parse(retina_array, msg)
+        actor = None if r is None else self.parse(keypoints_actor, msg)
+        if actor is None:
             return
         t = stamp_ns(msg.header.stamp)
-        self.stream.input(t, (t, int(msg.actor), int(msg.perspective), r))
+        self.stream.input(t, (t, actor, int(msg.perspective), r))
 
     # --- gate actions --------------------------------------------------------------------
     def on_reset(self, seq: int, event) -> None:

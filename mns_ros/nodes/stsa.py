@@ -22,9 +22,9 @@ from mns_msgs.msg import GraspEvent, Recognition, SparseCode
 from sensor_msgs.msg import Image
 
 from ..ros.qos import EVENTS, IMAGES, STREAM
-from ._common import RUN_DIR, check_event, loading, run_dir
+from ._common import RUN_DIR, activity_params, check_event, loading, run_dir
 from .base import MnsNode, Param, run
-from .convert import BadMessage, activity_image, code_active, make_code
+from .convert import activity_image, code_active, make_code
 
 KEEP = 512          # unpaired codes and known sequences kept (oldest go first)
 SOURCES = ("mirror", "stsa", "both")
@@ -36,9 +36,7 @@ class StsaNode(MnsNode):
         RUN_DIR,
         Param("recognize_from", "both", "which codes mns/recognition reads: mirror, stsa or both",
               choices=SOURCES),
-        Param("publish_activations", True, "fill SparseCode.activations with STSa's activity a"),
-        Param("activity_image", True, "publish stsa/activity (sensor_msgs/Image mono8)"),
-        Param("image_scale", 8, "pixels per unit side in the activity picture", range=(1, 64)),
+        *activity_params("STSa's activity a", "stsa/activity"),
         Param("event_wait", 2.0, "seconds a code may wait for its sequence's START", range=(0.01, 60.0)),
     )
 
@@ -69,10 +67,7 @@ class StsaNode(MnsNode):
 
     # --- inputs --------------------------------------------------------------------------
     def _on_event(self, msg: GraspEvent) -> None:
-        try:
-            check_event(msg)
-        except BadMessage as exc:
-            self.drop(exc.cause, str(exc))
+        if self.parse(check_event, msg) is None:
             return
         if msg.phase != GraspEvent.PHASE_START:
             return
@@ -83,10 +78,8 @@ class StsaNode(MnsNode):
             job(self.views[seq])
 
     def _on_stsp(self, msg: SparseCode) -> None:
-        try:
-            active = code_active(msg, "STSp", *self.stsp_shape)
-        except BadMessage as exc:
-            self.drop(exc.cause, str(exc))
+        active = self.parse(code_active, msg, "STSp", *self.stsp_shape)
+        if active is None:
             return
         if not self.uses_motor:
             self._when_known(msg.sequence_id, lambda view: self._stsa(active, None, msg, view))
@@ -100,10 +93,8 @@ class StsaNode(MnsNode):
             self._when_known(msg.sequence_id, lambda view: self._stsa(active, mirror[0], msg, view))
 
     def _on_mirror(self, msg: SparseCode) -> None:
-        try:
-            active = code_active(msg, "F5", *self.f5_shape)
-        except BadMessage as exc:
-            self.drop(exc.cause, str(exc))
+        active = self.parse(code_active, msg, "F5", *self.f5_shape)
+        if active is None:
             return
         if self.p.recognize_from in ("mirror", "both"):
             self._when_known(msg.sequence_id, lambda view: self._recognise_mirror(active, msg, view))
