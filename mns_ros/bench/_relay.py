@@ -13,7 +13,7 @@ import sys
 def main(argv=None) -> int:
     import rclpy
     from mns_msgs.msg import Keypoints, SparseCode
-    from rclpy.executors import ExternalShutdownException
+    from ..ros.spin import spin_until_stopped
 
     from ..ros.qos import STREAM
 
@@ -37,14 +37,7 @@ def main(argv=None) -> int:
         pub.publish(out)
 
     node.create_subscription(in_type, topic_in, relay, STREAM)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_until_stopped(node)
 
 
 if __name__ == "__main__":

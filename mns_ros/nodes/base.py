@@ -14,9 +14,9 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from ..ros.spin import spin_until_stopped
 from .convert import BadMessage
 
 WARN_PERIOD_S = 10.0        # at most one warning per cause in this period
@@ -96,11 +96,8 @@ class MnsNode(Node):
 
     PARAMS: Sequence[Param] = ()
 
-    _starting: "MnsNode | None" = None     # the node being built, for run() to destroy if it fails
-
     def __init__(self, name: str, **kwargs: Any):
         super().__init__(name, **kwargs)
-        MnsNode._starting = self
         self.p = self._declare(self.PARAMS)
         self.drop = BadInput(self.get_logger())
         self.stats: dict[str, int] = {}
@@ -183,24 +180,14 @@ def run(node_class: type, args: Sequence[str] | None = None) -> int:
     """``main`` of a node executable: spin until Ctrl-C / SIGTERM; a bad parameter or
     start-up failure is one line on stderr and exit status 2."""
     rclpy.init(args=args)
-    node = None
     try:
         node = node_class()
     except (ParameterError, StartupError) as exc:
         print(f"[{_node_name(node_class, sys.argv if args is None else args)}] cannot start: {exc}",
               file=sys.stderr, flush=True)
-        half_built, MnsNode._starting = MnsNode._starting, None
-        if half_built is not None:       # its DDS entities go before the context does
-            half_built.destroy_node()
-        rclpy.try_shutdown()
-        return 2
-    finally:
-        MnsNode._starting = None
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        # Leave at once: tearing down a half-built node races the middleware's discovery
+        # threads and crashed (SIGSEGV in destroy_when_not_in_use, about 1 start in 50
+        # under load); a node that never started has nothing to flush or say goodbye to.
+        sys.stdout.flush()
+        os._exit(2)
+    return spin_until_stopped(node)

@@ -8,7 +8,7 @@ import sys
 
 def main(argv: list[str]) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from .spin import spin_until_stopped
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     from .introspect import import_type
@@ -22,14 +22,7 @@ def main(argv: list[str]) -> int:
     pub = node.create_publisher(import_type(type_name), topic, qos)
     msg = sample_message(type_name)
     node.create_timer(1.0 / rate, lambda: pub.publish(msg))
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_until_stopped(node)
 
 
 if __name__ == "__main__":
