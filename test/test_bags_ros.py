@@ -309,6 +309,6 @@ def test_play_errors(tmp_path, mns):
     out = mns("play", str(tmp_path / "bag"), "--topics", "/nope")
     assert out.returncode == 2 and "has no topic '/nope'" in out.stderr
     out = mns("play", str(tmp_path / "bag"), "--rate", "0")
-    assert out.returncode == 2 and "must be a positive number" in out.stderr
+    assert out.returncode == 2 and "expected a positive number" in out.stderr
     out = mns("play", str(tmp_path / "missing"))
     assert out.returncode == 2 and "does not exist" in out.stderr

@@ -30,6 +30,6 @@ def test_bench_lists_benchmarks_and_rejects_bad_options(mns):
     res = mns("bench", "--help")
     assert res.returncode == 0 and "core" in res.stdout
     res = mns("bench", "core", "--seconds", "0")
-    assert res.returncode == 2 and "--seconds: expected a positive float" in res.stderr
+    assert res.returncode == 2 and "--seconds: expected a positive number" in res.stderr
     res = mns("bench", "nosuch")
     assert res.returncode == 2 and "invalid choice" in res.stderr

@@ -16,6 +16,8 @@ import argparse
 import os
 import time
 
+from ..cli._args import positive_float, positive_int
+
 MSOM_FLOOR = 40_000.0
 SCHEDULE_FLOOR_S = 20 * 60.0
 SHAPE = (144, 240, 256)          # F5 code - PF - STSp code
@@ -23,23 +25,11 @@ K = 16                           # active units per code (Table 5.2)
 PHASES = ((29, 1200), (116, 3600))
 
 
-def _positive(kind):
-    def parse(text: str):
-        try:
-            v = kind(text)
-        except ValueError:
-            v = None
-        if v is None or not v > 0 or v != v or v == float("inf"):
-            raise argparse.ArgumentTypeError(f"expected a positive {kind.__name__}, got {text!r}")
-        return v
-    return parse
-
-
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--seconds", type=_positive(float), default=1.5, metavar="S",
+    p.add_argument("--seconds", type=positive_float, default=1.5, metavar="S",
                    help="time spent on each measurement (default 1.5)")
-    p.add_argument("--nets", type=_positive(int), default=50, help="BAL nets trained at once (default 50)")
-    p.add_argument("--measure-every", type=_positive(int), default=10, metavar="M",
+    p.add_argument("--nets", type=positive_int, default=50, help="BAL nets trained at once (default 50)")
+    p.add_argument("--measure-every", type=positive_int, default=10, metavar="M",
                    help="robotic schedule: measure the nets after every M-th epoch (default 10)")
     p.add_argument("--full-schedule", action="store_true",
                    help="run the whole robotic BAL schedule instead of extrapolating it (minutes)")

@@ -12,39 +12,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 
+from ._args import positive_float, positive_int
 from ._errors import CliError
 
 ORDER = 40
 TASK_OF = {"bal-encoder": "encoder", "bal-sparse": "sparse", "bal-complex": "complex"}
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return v
-
-
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return v
-
-
 def _float_list(text: str) -> list[float]:
     try:
-        values = [_positive_float(part) for part in text.split(",") if part.strip()]
+        values = [positive_float(part) for part in text.split(",") if part.strip()]
     except argparse.ArgumentTypeError as exc:
         raise argparse.ArgumentTypeError(f"expected comma-separated positive numbers ({exc})") from None
     if not values:
@@ -59,12 +39,12 @@ def _common(p: argparse.ArgumentParser, task: str | None) -> None:
     def dflt(key):
         return f" (default {d[key]})" if key in d else " (default: the task's thesis value)"
 
-    p.add_argument("--nets", type=_positive_int, help="number of independent nets" + dflt("nets"))
-    p.add_argument("--epochs", type=_positive_int, help="training epochs" + dflt("epochs"))
-    p.add_argument("--hidden", type=_positive_int, help="hidden units n_H" + dflt("hidden"))
+    p.add_argument("--nets", type=positive_int, help="number of independent nets" + dflt("nets"))
+    p.add_argument("--epochs", type=positive_int, help="training epochs" + dflt("epochs"))
+    p.add_argument("--hidden", type=positive_int, help="hidden units n_H" + dflt("hidden"))
     p.add_argument("--seed", type=int, default=0, help="seed of the data and the weights (default 0)")
-    p.add_argument("--threads", type=_positive_int, help="compute threads (default: all cores)")
-    p.add_argument("--complex-targets", type=_positive_int, default=3, metavar="N",
+    p.add_argument("--threads", type=positive_int, help="compute threads (default: all cores)")
+    p.add_argument("--complex-targets", type=positive_int, default=3, metavar="N",
                    help="complex task: number of targets, each with 4 patterns (default 3)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON line last")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -81,9 +61,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         t = tasks.add_parser(name, help=text, description=f"BAL experiment: {text}.")
         _common(t, task)
         from ..pipeline.thesis import DEFAULTS
-        t.add_argument("--lr", type=_positive_float,
+        t.add_argument("--lr", type=positive_float,
                        help=f"learning rate lambda (default {DEFAULTS[task]['lr']})")
-        t.add_argument("--lr-hidden", type=_positive_float, metavar="LR",
+        t.add_argument("--lr-hidden", type=positive_float, metavar="LR",
                        help="BAL2 variant: own learning rate for the weights into the hidden layer")
         t.add_argument("--algo", choices=("bal", "generec"), default="bal", help="algorithm (default bal)")
         t.add_argument("--out", metavar="DIR", help="write result.json and curves.png here")

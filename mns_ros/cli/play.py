@@ -3,10 +3,10 @@ does: scaled by --rate, optionally looped and with /clock carrying the bag's tim
 from __future__ import annotations
 
 import argparse
-import math
 import signal
 import threading
 
+from ._args import positive_float
 from ._errors import CliError
 
 ORDER = 62
@@ -19,26 +19,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "same bytes, the recorded time offsets divided by --rate), each "
                                    "topic with a QoS adapted from the recorded publishers' offers.")
     p.add_argument("bag", metavar="BAG", help="bag directory (or one .mcap/.db3 file)")
-    p.add_argument("-r", "--rate", type=_positive, default=1.0, metavar="R",
+    p.add_argument("-r", "--rate", type=positive_float, default=1.0, metavar="R",
                    help="playback speed factor: 2 plays twice as fast (default 1)")
     p.add_argument("--topics", nargs="+", metavar="TOPIC", help="play only these topics")
     p.add_argument("-l", "--loop", action="store_true", help="play again from the start until stopped")
-    p.add_argument("--clock", nargs="?", type=_positive, const=DEFAULT_CLOCK_HZ, default=None,
+    p.add_argument("--clock", nargs="?", type=positive_float, const=DEFAULT_CLOCK_HZ, default=None,
                    metavar="HZ", help=f"publish /clock with the bag's time at HZ (default "
                                       f"{DEFAULT_CLOCK_HZ:g}); a recorded /clock is then not replayed")
     p.add_argument("--wait-for-subscribers", action="store_true",
                    help="start only when every played topic has a subscriber")
     p.set_defaults(func=run)
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got '{text}'") from None
-    if not value > 0 or math.isinf(value):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
-    return value
 
 
 def run(args: argparse.Namespace) -> int:

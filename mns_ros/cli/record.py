@@ -4,12 +4,12 @@ last flush interval (docs/BAGS.md)."""
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import signal
 import threading
 import time
 
+from ._args import positive_float
 from ._errors import CliError
 
 ORDER = 60
@@ -30,24 +30,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="storage format (default mcap)")
     p.add_argument("--compression", choices=("none", "zstd"), default="none",
                    help="zstd-compress MCAP chunks (default none)")
-    p.add_argument("-d", "--duration", type=_positive_seconds, metavar="S",
+    p.add_argument("-d", "--duration", type=positive_float, metavar="S",
                    help="stop after S seconds")
-    p.add_argument("--flush-interval", type=_positive_seconds, default=1.0, metavar="S",
+    p.add_argument("--flush-interval", type=positive_float, default=1.0, metavar="S",
                    help="write what arrived to disk every S seconds: a killed recorder loses at "
                         "most the last S seconds (default 1)")
     p.add_argument("--use-sim-time", action="store_true",
                    help="stamp messages with the /clock time instead of the reception time")
     p.set_defaults(func=run)
-
-
-def _positive_seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number of seconds, got '{text}'") from None
-    if not value > 0 or math.isinf(value):
-        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text}")
-    return value
 
 
 def run(args: argparse.Namespace) -> int:

@@ -8,6 +8,7 @@ import sys
 import time
 from collections import deque
 
+from ._args import positive_float, positive_int
 from ._errors import CliError
 
 ORDER = 80
@@ -38,24 +39,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("topic")
     q.add_argument("type", nargs="?", help="message type (pkg/msg/Name); default: from the graph")
     q.add_argument("--once", action="store_true", help="print one message and exit")
-    q.add_argument("--count", type=_positive_int, metavar="N", help="print N messages and exit")
-    q.add_argument("--timeout", type=_positive_float, metavar="S",
+    q.add_argument("--count", type=positive_int, metavar="N", help="print N messages and exit")
+    q.add_argument("--timeout", type=positive_float, metavar="S",
                    help="give up (exit 1) if the topic or the messages do not come within S "
                         f"seconds; without it, the type must be found within {DEFAULT_TYPE_TIMEOUT_S:g} s "
                         "and messages are awaited forever")
     q.add_argument("--no-arr", action="store_true", help="print sequences as their length only")
     q.add_argument("--no-str", action="store_true", help="print strings as their length only")
-    q.add_argument("--truncate-length", type=_positive_int, default=128, metavar="N",
+    q.add_argument("--truncate-length", type=positive_int, default=128, metavar="N",
                    help="cut sequences and strings after N items (default 128)")
     q.add_argument("-f", "--full-length", action="store_true", help="never cut sequences or strings")
     q.set_defaults(func=cmd_echo)
 
     q = verbs.add_parser("hz", help="print the average publishing rate of a topic")
     q.add_argument("topic")
-    q.add_argument("--window", "-w", type=_positive_int, default=10000, metavar="N",
+    q.add_argument("--window", "-w", type=positive_int, default=10000, metavar="N",
                    help="number of intervals in the moving window (default 10000)")
-    q.add_argument("--duration", type=_positive_float, metavar="S", help="stop after S seconds")
-    q.add_argument("--timeout", type=_positive_float, default=DEFAULT_TYPE_TIMEOUT_S, metavar="S",
+    q.add_argument("--duration", type=positive_float, metavar="S", help="stop after S seconds")
+    q.add_argument("--timeout", type=positive_float, default=DEFAULT_TYPE_TIMEOUT_S, metavar="S",
                    help=f"seconds to wait for the topic to appear (default {DEFAULT_TYPE_TIMEOUT_S:g})")
     q.set_defaults(func=cmd_hz)
 
@@ -63,27 +64,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("topic")
     q.add_argument("type", help="message type, pkg/msg/Name")
     q.add_argument("values", nargs="?", default="{}", help="field values as YAML, e.g. \"{data: 1}\"")
-    q.add_argument("-r", "--rate", type=_positive_float, default=1.0, metavar="HZ", help="default 1")
-    q.add_argument("-t", "--times", type=_positive_int, metavar="N", help="publish N times and exit")
+    q.add_argument("-r", "--rate", type=positive_float, default=1.0, metavar="HZ", help="default 1")
+    q.add_argument("-t", "--times", type=positive_int, metavar="N", help="publish N times and exit")
     q.add_argument("-1", "--once", action="store_true", help="publish once and exit")
     q.add_argument("-w", "--wait-matching-subscriptions", type=int, default=None, metavar="N",
                    help="wait for N subscribers before publishing (default 1 with --once/--times, else 0)")
     q.add_argument("--best-effort", action="store_true", help="publish best effort (default reliable)")
     q.set_defaults(func=cmd_pub)
-
-
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    value = float(text)
-    if not value > 0 or math.isinf(value):
-        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text}")
-    return value
 
 
 def _absolute(topic: str) -> str:
