@@ -128,3 +128,21 @@ def test_cacla_var_scales_the_actor_step_by_the_size_of_the_improvement():
     moved_var = var.actor.b2[0]
     assert moved_var == pytest.approx(10 * moved_plain)
     assert var.var > 0.01              # the running variance took delta^2 in
+
+
+def test_actor_learns_toward_the_executed_clipped_action():
+    # a(s) near 1 with wide noise: every explored action must be executable (in [-1, 1])
+    agent = CACLA(2, 3, n_hidden=4, sigma=2.0, rng=1)
+    a = agent.act(np.zeros((200, 2)), explore=True)
+    assert np.abs(a).max() <= 1.0 and np.isclose(np.abs(a), 1.0).mean() > 0.3
+    with pytest.raises(ValueError, match="executed ones, within"):
+        agent.update(np.zeros((1, 2)), [[1.5, 0.0, 0.0]], 1.0, np.zeros((1, 2)), True)
+
+
+def test_loaded_network_explores_reproducibly(tmp_path):
+    agent = CACLA(2, 2, sigma=0.3, rng=4)
+    agent.save(tmp_path / "a.npz")
+    s = np.zeros((3, 2))
+    draws = [CACLA.load(tmp_path / "a.npz", rng=7).act(s) for _ in range(2)]
+    np.testing.assert_array_equal(draws[0], draws[1])
+    assert not np.array_equal(draws[0], CACLA.load(tmp_path / "a.npz", rng=8).act(s))

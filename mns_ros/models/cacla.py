@@ -5,14 +5,21 @@ Actor a(s) and critic V(s) are two-layer perceptrons (:class:`~mns_ros.models.ml
 the actor's tanh output bounds actions to [-1, 1]). At every step:
 
     a~ = a(s) + N(0, sigma^2)                       Gaussian exploration
+    a  = clip(a~, -1, 1)                            the action executed (the actor's range)
     delta = r + gamma V(s') - V(s)                  TD error (gamma V(s') = 0 at a terminal s')
     theta_C += alpha_C delta dV(s)/dtheta_C         critic, eq. 3.6
-    if delta > 0:  theta_A += alpha_A (a~ - a(s)) da(s)/dtheta_A     actor, eq. 3.7
+    if delta > 0:  theta_A += alpha_A (a - a(s)) da(s)/dtheta_A      actor, eq. 3.7
 
 Algorithm 1 writes the actor's condition as V_{t+1}(s_t) > V_t(s_t): the critic's value
 of s_t rose. After the step of eq. 3.6 that difference is alpha_C delta |dV/dtheta|^2,
 whose sign is the sign of delta, so ``delta > 0`` is the same test and needs no second
 forward pass. The actor is never pushed away from an action on negative delta.
+
+The actor learns toward the action that was executed, and so judged by the reward: the
+explored sample clipped to the actor's tanh range. Learning toward the unclipped sample
+would reward the network for outputs beyond what the environment carried out and drive
+its tanh units into saturation. :meth:`act` therefore returns the clipped action, and
+:meth:`update` expects it (values outside [-1, 1] are rejected).
 
 :meth:`update` takes one transition or a batch of independent transitions (parallel
 episodes); for a batch the per-sample updates of Algorithm 1 are summed, each computed
@@ -70,11 +77,11 @@ class CACLA:
         return self.actor.shape[2]
 
     def act(self, s: np.ndarray, explore: bool = True) -> np.ndarray:
-        """a(s), plus Gaussian noise of width sigma when exploring (not clipped: the
-        environment bounds what it executes; the actor learns toward a~ as explored)."""
+        """The action to execute: a(s), plus Gaussian noise of width sigma when exploring,
+        clipped to [-1, 1] (the actor's range). Pass this same action to :meth:`update`."""
         a = self.actor(s)
         if explore and self.sigma > 0:
-            a = a + self.rng.normal(0.0, self.sigma, a.shape)
+            a = np.clip(a + self.rng.normal(0.0, self.sigma, a.shape), -1.0, 1.0)
         return a
 
     def value(self, s: np.ndarray) -> np.ndarray:
@@ -82,7 +89,8 @@ class CACLA:
 
     def update(self, s: np.ndarray, a_explored: np.ndarray, r, s_next: np.ndarray,
                terminal) -> np.ndarray:
-        """One step of Algorithm 1 for a transition (or a batch). Returns delta."""
+        """One step of Algorithm 1 for a transition (or a batch). ``a_explored`` is the
+        executed action (as :meth:`act` returns it, within [-1, 1]). Returns delta."""
         s = np.atleast_2d(np.asarray(s, dtype=float))
         s_next = np.atleast_2d(np.asarray(s_next, dtype=float))
         a_explored = np.atleast_2d(np.asarray(a_explored, dtype=float))
@@ -90,6 +98,9 @@ class CACLA:
         terminal = np.broadcast_to(np.asarray(terminal, dtype=bool), r.shape)
         if not (s.shape[0] == s_next.shape[0] == a_explored.shape[0] == r.shape[0]):
             raise ValueError("update: s, a, r, s_next must have the same batch size")
+        if np.abs(a_explored).max(initial=0.0) > 1.0 + 1e-12:
+            raise ValueError("update: actions must be the executed ones, within [-1, 1] "
+                             "(clip the explored sample before executing it)")
         v = self.value(s)
         v_next = np.where(terminal, 0.0, self.value(s_next))
         delta = r + self.gamma * v_next - v                                   # eq. 3.5
@@ -123,9 +134,11 @@ class CACLA:
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray], hyper: dict[str, Any], prefix: str = "",
-                    source: str = "arrays") -> "CACLA":
+                    source: str = "arrays", rng: np.random.Generator | int = 0) -> "CACLA":
+        """A network from its saved arrays. ``rng`` (a Generator or a seed, default 0)
+        drives its exploration noise, so a loaded network explores reproducibly."""
         net = cls.__new__(cls)
-        net.rng = np.random.default_rng()
+        net.rng = np.random.default_rng(rng)
         net.actor = MLP.from_arrays(arrays, "tanh", f"{prefix}actor_", source)
         net.critic = MLP.from_arrays(arrays, "linear", f"{prefix}critic_", source)
         net.alpha_actor = float(hyper.get("alpha_actor", 0.01))
@@ -144,8 +157,8 @@ class CACLA:
         save_npz(path, KIND, VERSION, self.arrays(), meta={"hyper": self.hyper(), **(meta or {})})
 
     @classmethod
-    def load(cls, path: str) -> "CACLA":
+    def load(cls, path: str, rng: np.random.Generator | int = 0) -> "CACLA":
         arrays, meta, _ = load_npz(path, KIND, VERSION, required=(
             "actor_W1", "actor_b1", "actor_W2", "actor_b2",
             "critic_W1", "critic_b1", "critic_W2", "critic_b2"))
-        return cls.from_arrays(arrays, meta.get("hyper", {}), source=str(path))
+        return cls.from_arrays(arrays, meta.get("hyper", {}), source=str(path), rng=rng)

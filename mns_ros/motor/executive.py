@@ -49,6 +49,7 @@ from ..sim import tasks
 N_ARM, N_HAND = kin.N_ARM, kin.N_MOTORS - kin.N_ARM
 LO, HI = kin.JOINT_RANGE[:, 0], kin.JOINT_RANGE[:, 1]
 DQ_ARM = 0.15            # rad per control step at |a| = 1, far from the target
+DQ_APPROACH = 0.04       # at most this during the approach: the hand comes in slowly
 DQ_HAND = 0.35
 N_CLOSE = 6              # closure steps of the grasp network
 POS_SCALE, ROT_SCALE = 0.05, 0.5      # coarse error scales
@@ -95,13 +96,20 @@ def reach_state(q_arm: np.ndarray, grasp: np.ndarray | int, point: np.ndarray,
     return s, e_p, e_r
 
 
-def reach_step(e_p: np.ndarray, e_r: np.ndarray) -> np.ndarray:
+def reach_step(e_p: np.ndarray, e_r: np.ndarray, approach=False) -> np.ndarray:
     """Joint step (rad) that |a| = 1 stands for: DQ_ARM far from the target, shrinking in
     proportion to the remaining error below 5 cm (or 0.5 rad), down to DQ_ARM / 40. With
     the logarithmic reward this makes the reach problem look the same at every scale, so
-    the network's precision is relative to the error it corrects."""
+    the network's precision is relative to the error it corrects.
+
+    During the approach (``approach`` true, per episode for a batch) the step is at most
+    DQ_APPROACH (about 1 cm of hand travel): the hand meets the object at a walk. At full
+    step the hand covered 4 cm of the 6 cm approach in one control step, and where the
+    thumb touched the can first it knocked the can over (2 of 16 power grasps; with the
+    cap 0 of 16, and side and precision 16 of 16, measured with one trained policy)."""
     d = np.linalg.norm(e_p, axis=-1) / POS_SCALE + np.linalg.norm(e_r, axis=-1) / ROT_SCALE
-    return DQ_ARM * np.clip(d, 0.025, 1.0)
+    step = DQ_ARM * np.clip(d, 0.025, 1.0)
+    return np.where(approach, np.minimum(step, DQ_APPROACH), step)
 
 
 # The closure's degrees of freedom (hand synergies), each closing its motors from the
@@ -231,8 +239,8 @@ class ExecutivePolicy:
         else:
             t = self.target(ep.phase, ep.k)
             s, e_p, e_r = reach_state(q[:N_ARM], ep.g, t.point, t.position, t.rotation)
-            a = self.reach.act(s, explore=self.explore_reach)
-            cmd[:N_ARM] = np.clip(q[:N_ARM] + reach_step(e_p, e_r) * np.clip(a, -1, 1),
+            a = self.reach.act(s, explore=self.explore_reach)     # executed action, in [-1, 1]
+            cmd[:N_ARM] = np.clip(q[:N_ARM] + reach_step(e_p, e_r, ep.phase == "approach") * a,
                                   LO[:N_ARM], HI[:N_ARM])
             if ep.phase == "reach":
                 f = min(1.0, (ep.k + 1) / PRESHAPE_STEPS)
@@ -287,10 +295,13 @@ class ExecutivePolicy:
                  meta={"reach": self.reach.hyper(), "grasp": self.grasp.hyper(), **self.meta})
 
     @classmethod
-    def load(cls, path: str) -> "ExecutivePolicy":
+    def load(cls, path: str, seed: int = 0) -> "ExecutivePolicy":
+        """A saved policy; ``seed`` seeds both networks' exploration noise (used only
+        when exploring, e.g. when training continues)."""
         arrays, meta, _ = load_npz(path, KIND, VERSION, required=("reach_actor_W1", "grasp_actor_W1"))
-        reach = CACLA.from_arrays(arrays, meta.get("reach", {}), "reach_", str(path))
-        grasp = CACLA.from_arrays(arrays, meta.get("grasp", {}), "grasp_", str(path))
+        rng = np.random.default_rng(seed)
+        reach = CACLA.from_arrays(arrays, meta.get("reach", {}), "reach_", str(path), rng=rng)
+        grasp = CACLA.from_arrays(arrays, meta.get("grasp", {}), "grasp_", str(path), rng=rng)
         try:
             return cls(reach, grasp, {k: v for k, v in meta.items() if k not in ("reach", "grasp")})
         except ValueError as exc:

@@ -13,10 +13,16 @@ Episode: a random grasp type and placement (mns_ros.sim.tasks), the arm at home 
 to +-10 deg of noise per joint, then the reach phases of the sequence -- pre-grasp,
 grasp, and the rising lift targets -- switched exactly as the executive switches them.
 
-Reward per step (after the move): r = -0.1 d + 0.5 [close] - 1 [below table],
-d = log(1 + |e_p| / 5 mm) + log(1 + |e_r| / 0.05 rad) (logarithmic: the last millimetres
-pay as much as the first centimetres), close = within 4 mm and 0.06 rad of the target,
-below table = a hand keypoint under the table top + 12 mm.
+Reward per step (the progress the move made, gamma = 0):
+
+    r = d_before - d_after - 1 [low]
+    d = log(1 + |e_p| / 5 mm) + log(1 + |e_r| / 0.05 rad)
+
+with e_p, e_r the hand's position and rotation error against the current target
+(logarithmic: closing the last millimetres pays as much as the first centimetres), and
+low = some hand keypoint, with the hand in its pre-shape, below the table top + 12 mm.
+``REWARD_MODE = distance_reward`` (r = -0.1 d_after - 1 [low]) is the alternative that
+was measured against it and learned worse (docs/BODY.md).
 """
 from __future__ import annotations
 
@@ -97,9 +103,9 @@ def run_batch(net: CACLA, rng: np.random.Generator, n: int, learn: bool, explore
         lifting = ph == 2     # the lift target rises LIFT_RATE per step from the grasp pose
         Pt[lifting, 2] = P[1, i[lifting], 2] + np.minimum(tasks.LIFT, ex.LIFT_RATE * (k[i[lifting]] + 1))
         s, e_p0, e_r0 = ex.reach_state(q[i], g[i], point[i], Pt, R[ph, i])
-        a = net.act(s, explore=explore)
-        step = ex.reach_step(e_p0, e_r0)[:, None]
-        q2 = np.clip(q[i] + step * np.clip(a, -1, 1), ex.LO[:ex.N_ARM], ex.HI[:ex.N_ARM])
+        a = net.act(s, explore=explore)      # the executed action, within [-1, 1]
+        step = ex.reach_step(e_p0, e_r0, ph == 1)[:, None]
+        q2 = np.clip(q[i] + step * a, ex.LO[:ex.N_ARM], ex.HI[:ex.N_ARM])
         s2, e_p, e_r = ex.reach_state(q2, g[i], point[i], Pt, R[ph, i])
         r = _reward(distance(e_p0, e_r0), e_p, e_r, q2, pre[i])
         if learn:

@@ -26,6 +26,14 @@ TRAINING_FILE = "training.json"
 EVAL_SEED_OFFSET = 1_000_003
 
 
+# The grasp network's learning rule (``Profile.grasp_cacla``, CLI ``--grasp-cacla``):
+# - "plain": CACLA exactly as the thesis's Algorithm 1 (the reach network always uses it);
+# - "var": CACLA+Var (van Hasselt & Wiering 2007), an improvement beyond the thesis: the
+#   actor's step is repeated ceil(delta / std(delta)) times, so one successful lift (a
+#   large delta) moves the closure further than a slightly firmer grip. The grasp network
+#   makes one decision per episode with a sparse, mostly-binary outcome, where plain CACLA
+#   gives a rare success no more weight than a small gain. Both are measured side by side
+#   in docs/BODY.md; the default is the one that reached the success floor.
 CACLA_VARIANTS = ("var", "plain")
 
 
@@ -34,7 +42,7 @@ class Profile:
     reach_episodes: int = 200_000    # kinematic, 128 in parallel
     grasp_episodes: int = 2400       # physics
     seed: int = 0
-    grasp_cacla: str = "var"         # "plain": Algorithm 1 as in the thesis; "var": CACLA+Var
+    grasp_cacla: str = "var"         # see CACLA_VARIANTS above
 
 
 def policy_path(directory: str) -> str:
