@@ -7,12 +7,13 @@ everything is physics: approach, the grasp network's N_CLOSE closure steps (expl
 the lift, and a 1 s hold.
 
 The grasp network makes one decision per grasp (the closure posture), so an episode is
-one transition to a terminal state (gamma plays no part): reward = 0.5 x the grip when
-the closure ends (ArmSim.grip_force: the smaller of the thumb + palm and the fingers'
-normal forces on the object, / 1.5 N, at most 1 -- touch as the skin would feel it; a
-push from one side earns nothing, and rewarding mere touch made the thumb alone press
-the can), plus the outcome: 1 for a success (lifted >= 5 cm, held >= 1 s), otherwise 0.5 x (height
-reached / 5 cm, clipped to [0, 1]). It is learned (Algorithm 1) once the outcome is known.
+one transition to a terminal state (gamma plays no part), learned (Algorithm 1) once the
+outcome is known. Reward (:func:`grasp_reward`): 1.5 for a success (lifted >= 5 cm, held
+>= 1 s); otherwise 0.5 x the grip when the closure ends (ArmSim.grip_force: the smaller of
+the thumb + palm and the fingers' normal forces on the object, / 1.5 N, at most 1 --
+touch as the skin would feel it; a push from one side earns nothing, and rewarding mere
+touch made the thumb alone press the can) + 0.5 x the height reached / 5 cm (clipped to
+[0, 1]). Any success outranks any failure.
 """
 from __future__ import annotations
 
@@ -25,6 +26,18 @@ from . import executive as ex
 from .episode import LIFT_MIN, object_info, run_grasp
 
 GRIP_FULL = 1.5      # N of opposed grip force that earns the full grip reward
+SUCCESS_REWARD = 1.5
+
+
+def grasp_reward(success: bool, grip: float, lifted: float) -> float:
+    """SUCCESS_REWARD for a success, whatever the grip; otherwise 0.5 x grip (in [0, 1]) +
+    0.5 x the height reached / LIFT_MIN (clipped to [0, 1]), at most 1. The grip and
+    height only guide the search toward a success: rewarding the grip on successes as
+    well pulled the closure toward ever firmer squeezes, which on the card sit right at
+    the edge where the index tips it over."""
+    if success:
+        return SUCCESS_REWARD
+    return 0.5 * grip + 0.5 * float(np.clip(lifted / LIFT_MIN, 0.0, 1.0))
 
 
 def reach_pregrasp_kinematic(policy: ex.ExecutivePolicy, obj: ex.ObjectInfo, q0: np.ndarray) -> np.ndarray:
@@ -59,8 +72,7 @@ def grasp_episode(sim: ArmSim, policy: ex.ExecutivePolicy, placement: tasks.Plac
     if learn and decision:
         _, s, a = decision[0]
         grip = min(forces[-1] / GRIP_FULL, 1.0) if forces else 0.0
-        outcome = 1.0 if rec.success else 0.5 * float(np.clip(rec.lifted / LIFT_MIN, 0.0, 1.0))
-        policy.grasp.update(s, a, 0.5 * grip + outcome, s, True)
+        policy.grasp.update(s, a, grasp_reward(rec.success, grip, rec.lifted), s, True)
     return dict(success=rec.success, lifted=rec.lifted, grasp=placement.grasp)
 
 
