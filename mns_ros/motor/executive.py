@@ -5,7 +5,7 @@ ROS node.
 
 What is learned and what is designed
 ------------------------------------
-Learned by CACLA (mns_ros.motor.training):
+Learned by CACLA (mns_ros.motor.reach_training, mns_ros.motor.grasp_training):
 - reach network: the arm. State = the 7 arm angles (rescaled to [-1, 1]), the error of
   the hand pose against the current target pose (position / 5 cm, rotation vector /
   0.5 rad, root frame; the hand pose comes from the joint angles through the arm's own
@@ -31,7 +31,7 @@ The sequence (one step = one control step of the simulator, 80 ms):
 REACH (target pre-grasp, hand opening into the pre-shape) -> APPROACH (target grasp)
 -> GRASP (arm still, grasp network closes the hand) -> LIFT (a target rising 2 cm per
 step to 8 cm above the grasp, hand held) -> done. A phase ends when its target is reached within tolerance or after its step
-budget; sequences are 18-30 steps.
+budget; sequences are 21-40 steps (the power grasp 32-34: its approach ends on its budget).
 """
 from __future__ import annotations
 
