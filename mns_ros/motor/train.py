@@ -32,8 +32,9 @@ EVAL_SEED_OFFSET = 1_000_003
 #   actor's step is repeated ceil(delta / std(delta)) times, so one successful lift (a
 #   large delta) moves the closure further than a slightly firmer grip. The grasp network
 #   makes one decision per episode with a sparse, mostly-binary outcome, where plain CACLA
-#   gives a rare success no more weight than a small gain. Both are measured side by side
-#   in docs/BODY.md; the default is the one that reached the success floor.
+#   gives a rare success no more weight than a small gain. Measured side by side in
+#   docs/BODY.md (seed 1, 50 trials: var 1.00/0.98/1.00, plain 1.00/0.98/0.92 for
+#   power/side/precision); both pass the 0.9 floor, var is the default.
 CACLA_VARIANTS = ("var", "plain")
 
 
