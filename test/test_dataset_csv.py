@@ -83,7 +83,7 @@ def test_cli_import_error_is_one_line(tmp_path, mns):
 
 def test_cli_rejects_bad_counts_and_names(tmp_path, mns):
     res = mns("dataset", "generate", "--instances", "0", "--out", str(tmp_path / "d.npz"))
-    assert res.returncode == 2 and "--instances: must be >= 1, got 0" in res.stderr
+    assert res.returncode == 2 and "--instances: expected a positive integer, got '0'" in res.stderr
     res = mns("sim", "snapshot", "--grasp", "pinch", "--out", str(tmp_path / "x.png"))
     assert res.returncode == 2 and "invalid choice: 'pinch'" in res.stderr
     res = mns("motor", "eval", str(tmp_path / "nowhere"))

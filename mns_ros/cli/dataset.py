@@ -5,20 +5,11 @@ import argparse
 import json
 import os
 
+from ._args import positive_int
 from ._errors import CliError
 
 ORDER = 25
 DEFAULT_MODEL = os.path.join("data", "motor")
-
-
-def _positive(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -30,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     g = verbs.add_parser("generate", help="record grasps of the trained arm",
                          description="N grasps per type of random placements by the trained executive "
                                      "module, with four perspectives of each.")
-    g.add_argument("--instances", type=_positive, required=True, metavar="N", help="instances per grasp type")
+    g.add_argument("--instances", type=positive_int, required=True, metavar="N", help="instances per grasp type")
     g.add_argument("--out", required=True, metavar="FILE", help="dataset file (.npz) to write")
     g.add_argument("--seed", type=int, default=0, metavar="S", help="placement seed (default 0)")
     g.add_argument("--model", default=None, metavar="DIR",

@@ -5,19 +5,10 @@ import argparse
 import json
 import os
 
+from ._args import positive_int
 from ._errors import CliError
 
 ORDER = 20
-
-
-def _positive(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -31,9 +22,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     t = verbs.add_parser("train", help="train reach (kinematic) then grasp (physics) networks",
                          description="Train the executive module and write DIR/executive.npz, "
                                      "DIR/training.json and DIR/training.png.")
-    t.add_argument("--episodes", type=_positive, default=d.grasp_episodes, metavar="N",
+    t.add_argument("--episodes", type=positive_int, default=d.grasp_episodes, metavar="N",
                    help=f"grasp-network episodes in physics (default {d.grasp_episodes})")
-    t.add_argument("--reach-episodes", type=_positive, default=d.reach_episodes, metavar="M",
+    t.add_argument("--reach-episodes", type=positive_int, default=d.reach_episodes, metavar="M",
                    help=f"reach-network episodes on the arm's kinematics (default {d.reach_episodes})")
     t.add_argument("--seed", type=int, default=d.seed, metavar="S", help="random seed (default 0)")
     t.add_argument("--grasp-cacla", choices=("var", "plain"), default=d.grasp_cacla,
@@ -46,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                          description="Deterministic grasps of placements not used in training; success "
                                      "= lifted >= 5 cm and held >= 1 s.")
     e.add_argument("model", metavar="DIR", help="model directory (or executive.npz)")
-    e.add_argument("--trials", type=_positive, default=50, metavar="N", help="grasps per type (default 50)")
+    e.add_argument("--trials", type=positive_int, default=50, metavar="N", help="grasps per type (default 50)")
     e.add_argument("--seed", type=int, default=0, metavar="S", help="placement seed (default 0)")
     e.add_argument("--json", action="store_true", help="print JSON")
     e.set_defaults(func=run_eval)
