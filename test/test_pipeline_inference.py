@@ -9,7 +9,7 @@ from mns_ros.data.dataset import PERSPECTIVES
 from mns_ros.data.synthetic import JOINT_RANGE, synthetic_dataset
 from mns_ros.models.kwta import kwta_indices
 from mns_ros.pipeline.evaluate import Codes
-from mns_ros.pipeline.inference import Encoding, Readout
+from mns_ros.pipeline.inference import AreaCoder, Encoding, Readout
 from mns_ros.pipeline.rundir import RunDir
 from test_pipeline_run import train_tiny
 
@@ -37,8 +37,9 @@ def test_live_steps_give_exactly_the_offline_sequence_codes(run):
         np.testing.assert_array_equal(mirror, offline.mirror[i, k])
         np.testing.assert_array_equal(x_B, offline.x_B[i, k])
         np.testing.assert_array_equal(stsa, offline.stsa[i, k])
-        # the batch kernel's sequence response (MSOM.response) gives the same code
-        np.testing.assert_array_equal(stsp, kwta_indices(mind.stsp.msom.response(seq), mind.stsp.k))
+        # the batch kernel's distances give the same code under the run's response rule
+        D = mind.stsp.msom.distances(seq)
+        np.testing.assert_array_equal(stsp, kwta_indices(response_of(D, mind.stsp.response), mind.stsp.k))
         obs = mind.observe(seq)
         np.testing.assert_array_equal(obs.mirror, mirror)
         assert obs.grasp_mirror == mind.readout.from_mirror(mirror)[0]
@@ -47,6 +48,32 @@ def test_live_steps_give_exactly_the_offline_sequence_codes(run):
         for s in m:
             code = mind.f5.step(s)
         np.testing.assert_array_equal(code, offline.motor[i])
+        D = mind.f5.msom.distances(m)
+        np.testing.assert_array_equal(code, kwta_indices(response_of(D, mind.f5.response), mind.f5.k))
+
+
+def response_of(D, rule):
+    """What the k-WTA of a sequence code selects from, from the (T, N) batch distances."""
+    return {"last": D[-1], "peak": D.min(axis=0)}[rule]
+
+
+@pytest.mark.parametrize("rule", ["last", "peak"])
+def test_sequence_response_rules(run, rule):
+    """``last`` is the map's distances after the last step (the thesis); ``peak`` each
+    unit's smallest distance over the sequence so far, step by step as a node sees it."""
+    rd = RunDir(run.path)
+    coder = AreaCoder(rd.f5(), 16, "F5", rule)
+    seq = rd.dataset().motor[0]
+    D = coder.msom.distances(seq)
+    coder.reset()
+    for t, s in enumerate(seq):
+        code = coder.step(s)
+        want = D[t] if rule == "last" else D[:t + 1].min(axis=0)
+        np.testing.assert_array_equal(coder.distances, want)
+        np.testing.assert_array_equal(code, kwta_indices(want, 16))
+    np.testing.assert_array_equal(coder.encode(seq), code)
+    with pytest.raises(ValueError, match="response: expected one of last, peak"):
+        AreaCoder(rd.f5(), 16, "F5", "mean")
 
 
 def test_mirror_is_k_wta_of_bal_backward(run):
@@ -60,7 +87,7 @@ def test_mirror_is_k_wta_of_bal_backward(run):
     np.testing.assert_allclose(x_B, x, atol=1e-12)
     assert list(mirror) == sorted(np.argsort(-x, kind="stable")[:16])
     y_F, expected = mind.expected_visual(mind.f5.encode(run.dataset().motor[0]))
-    assert y_F.shape == (256,) and len(expected) == 16
+    assert y_F.shape == (mind.stsp.n_units,) and len(expected) == 16
 
 
 def test_readout_rules():

@@ -19,7 +19,9 @@ from mns_ros.pipeline.rundir import FILES, RunDir, RunDirError
 from mns_ros.pipeline.train import train_run
 
 TINY = ["f5.epochs=30", "stsp.epochs=30", "bal.nets=2", "bal.phase1_epochs=800", "bal.phase2_epochs=200",
-        "bal.measure_every=100", "stsa.epochs=8"]
+        "bal.measure_every=100", "stsa.epochs=8",
+        # the thesis's map sizes (Table 5.2), smaller than quick's: the tests stay fast
+        "f5.rows=12", "f5.cols=12", "f5.sigma_start=6", "stsp.rows=16", "stsp.cols=16", "stsp.sigma_start=8"]
 
 
 def tiny_params(*extra):

@@ -19,8 +19,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "report. Without --dataset/--csv the robot first learns its grasps and records the "
                     "dataset (level 1).")
     p.add_argument("--profile", choices=sorted(PROFILES), default="quick",
-                   help="parameter set: 'thesis' (Table 5.1/5.2, BAL 1200+3600 epochs, 50 nets) or "
-                        "'quick' (fewer epochs and nets; default)")
+                   help="parameter set: 'thesis' (Table 5.1/5.2, BAL 1200+3600 epochs, 50 nets), "
+                        "'faithful' (the thesis's model at quick's cost) or 'quick' (faithful plus "
+                        "named improvements, docs/MIND.md; default)")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--dataset", metavar="FILE", help="a GraspDataset .npz (mns dataset generate)")
     src.add_argument("--csv", metavar="DIR", help="a dataset exported as CSV (mns dataset import format)")

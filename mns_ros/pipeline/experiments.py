@@ -7,9 +7,16 @@ Tasks (``TASKS``):
 - ``complex``: the 1:4 association of 16-bit (4x4, k = 3) codes (5.2.3): every target y
   has four patterns x that all share one active unit; F (x -> y) is unambiguous, B
   (y -> x) cannot know which of the four to give. The thesis does not say how many
-  targets; ``complex_targets`` sets it. Default 3 (12 pairs): with n_H = 14 a BAL net
-  gets F right only while the pairs number at most n_H + 1 (docs/NEURAL_CORE.md), and
-  the thesis reports F "optimal"; with 4 targets (16 pairs) F fails (measured).
+  targets; ``complex_targets`` sets it, default 3 (12 pairs) everywhere (data set, runs,
+  CLI), because the thesis reports F "optimal" and 3 targets reproduce that while 4
+  (16 pairs) do not: F then reaches only 0.38-0.75 (measured, docs/NEURAL_CORE.md, "The
+  thesis's BAL experiments", Complex). A reason to expect the line there: BAL's hidden
+  layer is not error-driven, so F's output layer must separate whatever hidden codes the
+  F/B pull settles on, and P points in general position in n_H = 14 dimensions can be
+  split in every way by a linear unit when P <= n_H + 1 = 15 (12 pairs: yes; 16: no).
+  That bound is sufficient, not necessary: 16 pairs can still succeed when their hidden
+  codes happen to be separable, which is why the 4-target runs land between 0.38 and 0.75
+  rather than at 0.
 
 A run trains ``nets`` independent networks (all at once) and reports, over the nets,
 mean and standard deviation of each final measure per direction, the share of nets with
@@ -59,7 +66,7 @@ def sparse_patterns(rng: np.random.Generator, n_pairs: int = 100, dim: int = 144
     return _unique_codes(rng, n_pairs, dim, k), _unique_codes(rng, n_pairs, dim, k)
 
 
-def complex_patterns(rng: np.random.Generator, n_targets: int = 4, per_target: int = 4,
+def complex_patterns(rng: np.random.Generator, n_targets: int = 3, per_target: int = 4,
                      side: int = 4, k: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """``n_targets`` distinct k-of-side^2 targets y, each paired with ``per_target``
     distinct patterns x that share one active unit (chosen at random per target) and

@@ -101,17 +101,34 @@ class Encoding:
 
 
 # ---------------------------------------------------------------------------- maps
+RESPONSES = ("last", "peak")
+
+
 class AreaCoder:
     """An MSOM with its k-WTA: F5 (motor) or STSp (visual). ``reset()`` at a sequence
-    start, ``step(s)`` per input -> the active units of the code after that step."""
+    start, ``step(s)`` per input -> the active units of the code after that step.
 
-    def __init__(self, msom: MSOM, k: int, area: str):
+    ``response`` says what the k-WTA selects from:
+    - ``"last"`` (the thesis, 5.1.2): the map's distances d (eq. 3.29) after the current
+      step; the sequence code is the k-WTA of d after the last step;
+    - ``"peak"`` (ours, a named option): each unit's smallest distance so far in the
+      sequence, min_t d_i(t) - equivalently its peak activation max_t y_i(t) (eq. 3.28);
+      the sequence code is then the k units that responded most strongly at any step,
+      about the trail of winners the sequence left on the map (docs/MIND.md measures
+      why: with ``last`` the codes of one grasp type mostly coincide).
+    ``distances`` holds what the k-WTA last selected from (d, or the running minimum)."""
+
+    def __init__(self, msom: MSOM, k: int, area: str, response: str = "last"):
         if not 1 <= int(k) <= msom.n_units:
             raise ValueError(f"k: expected 1..{msom.n_units} for the {area} map, got {k!r}")
+        if response not in RESPONSES:
+            raise ValueError(f"response: expected one of {', '.join(RESPONSES)} for the {area} map, "
+                             f"got {response!r}")
         self.msom = msom
         self.k = int(k)
         self.area = area
-        self.distances: np.ndarray | None = None   # d after the last step
+        self.response = response
+        self.distances: np.ndarray | None = None   # what the last k-WTA selected from
 
     @property
     def n_units(self) -> int:
@@ -123,8 +140,11 @@ class AreaCoder:
 
     def step(self, s) -> np.ndarray:
         """(k,) ascending active units after one input (eq. 3.29 then k-WTA)."""
-        self.distances = self.msom.step(s)
-        return kwta_indices(self.distances, self.k)
+        d = self.msom.step(s)                   # a new array
+        if self.response == "peak" and self.distances is not None:
+            d = np.minimum(self.distances, d)
+        self.distances = d
+        return kwta_indices(d, self.k)
 
     def encode(self, seq) -> np.ndarray:
         """(k,) the sequence code: reset, then every step; the code after the last one."""

@@ -2,7 +2,7 @@
 tests and ``mns bench graph`` (when no shipped run exists). NOT a model worth looking at:
 the body's scene and camera record 2 grasps per type made by an UNTRAINED executive
 policy (fixed seed: the arm moves, it does not grasp), and levels 2-4 train for a few
-epochs. Every map, code and net has the thesis's sizes, so speed and data flow are real.
+epochs. Every map, code and net has the quick profile's sizes, so speed and data flow are real.
 The policy is stored in the run as executive.npz, which cacla_motor loads."""
 from __future__ import annotations
 

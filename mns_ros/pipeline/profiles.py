@@ -1,12 +1,27 @@
 """Training profiles: every parameter of levels 2-4 in one flat, named table.
 
-``thesis`` is the thesis's set-up: MSOMs of Table 5.1 (300 epochs), k-WTA of Table 5.2
-(k = 16), BAL with lambda 0.2, n_H 240, phase 1 for 1,200 and phase 2 for 3,600 epochs,
-50 nets for the statistics (5.3.2); STSa with the SOM rate 0.1, alpha_lat 0.5 and the
-thesis's "gamma = 0.01" read as the trade-off lambda (see mns_ros.models.som).
-``quick`` keeps every map size, rate and k of ``thesis`` and trains for fewer epochs and
-fewer BAL nets, so that levels 2-4 finish within minutes on two cores (the demo's
-embedded default).
+``thesis`` is the thesis's set-up: MSOMs of Table 5.1 (300 epochs), maps and k-WTA of
+Table 5.2 (F5 12x12, STSp 16x16, k = 16), sequence codes from the map's response after
+the last step (5.1.2), BAL with lambda 0.2, n_H 240, phase 1 for 1,200 and phase 2 for
+3,600 epochs, 50 nets for the statistics (5.3.2); STSa with the SOM rate 0.1, alpha_lat
+0.5 and the thesis's "gamma = 0.01" read as the trade-off lambda (see mns_ros.models.som).
+
+``faithful`` is ``thesis`` trained for fewer epochs and fewer BAL nets (the cost of
+``quick``): the thesis's model at the demo's budget, the baseline ``quick`` is measured
+against (docs/MIND.md).
+
+``quick`` is the embedded default the demo and the live graph use; levels 2-4 finish
+within minutes on two cores. It is ``faithful`` with three named changes, each measured
+side by side with the faithful setting in docs/MIND.md and chosen on the train split
+only:
+- ``f5.response = stsp.response = "peak"``: a sequence's code is the k-WTA of each unit's
+  smallest distance over the sequence (its peak activation), not of the distances after
+  the last step (mns_ros.pipeline.inference.AreaCoder); with the last step the codes of
+  one grasp type mostly coincide on our data (19 % distinct motor codes);
+- STSp 24x24 instead of 16x16: the grasp type sits in small differences of the retina
+  trajectories, and a 16x16 map trained on four perspectives does not resolve them;
+- F5 16x16 instead of 12x12: distinct motor codes for every train instance;
+- BAL phase 2 for 600 epochs (pattern success on the train set is 1.0 by epoch ~200).
 
 Where the thesis gives no value, the choice is ours and is named here: the MSOM and STSa
 neighbourhood widths (the grid's half size down to 0.5, linear), the STSa map size and
@@ -29,9 +44,9 @@ PROFILES["thesis"] = {
     "split.test_fraction": 0.25,
     "split.successful_only": True,
     "f5.rows": 12, "f5.cols": 12, "f5.alpha": 0.3, "f5.beta": 0.5, "f5.gamma": 0.02,
-    "f5.epochs": 300, "f5.sigma_start": 6.0, "f5.sigma_end": 0.5, "f5.k": 16,
+    "f5.epochs": 300, "f5.sigma_start": 6.0, "f5.sigma_end": 0.5, "f5.k": 16, "f5.response": "last",
     "stsp.rows": 16, "stsp.cols": 16, "stsp.alpha": 0.3, "stsp.beta": 0.7, "stsp.gamma": 0.1,
-    "stsp.epochs": 300, "stsp.sigma_start": 8.0, "stsp.sigma_end": 0.5, "stsp.k": 16,
+    "stsp.epochs": 300, "stsp.sigma_start": 8.0, "stsp.sigma_end": 0.5, "stsp.k": 16, "stsp.response": "last",
     "bal.n_h": 240, "bal.lam": 0.2, "bal.nets": 50, "bal.phase1_epochs": 1200,
     "bal.phase2_epochs": 3600, "bal.init": "fan_in_var", "bal.measure_every": 10, "bal.prune": "thesis",
     "stsa.rows": 12, "stsa.cols": 12, "stsa.alpha": 0.1, "stsa.alpha_lat": 0.5, "stsa.lam": 0.01,
@@ -39,16 +54,24 @@ PROFILES["thesis"] = {
     "stsa.normalize": "sum", "stsa.a_b": "receiving", "stsa.motor": "mirror", "stsa.motor_weight": 1.0,
 }
 
-PROFILES["quick"] = dict(PROFILES["thesis"], **{
+PROFILES["faithful"] = dict(PROFILES["thesis"], **{
     "level1.instances": 20,
     "f5.epochs": 100, "stsp.epochs": 100,
     "bal.nets": 8, "bal.phase1_epochs": 600, "bal.phase2_epochs": 1200,
     "stsa.epochs": 40,
 })
 
+PROFILES["quick"] = dict(PROFILES["faithful"], **{
+    "f5.response": "peak", "stsp.response": "peak",
+    "f5.rows": 16, "f5.cols": 16, "f5.sigma_start": 8.0,
+    "stsp.rows": 24, "stsp.cols": 24, "stsp.sigma_start": 12.0,
+    "bal.phase2_epochs": 600,
+})
+
 CHOICES = {"stsa.normalize": ("none", "sum"), "stsa.a_b": ("receiving", "winner"),
            "stsa.motor": ("mirror", "motor", "none"), "bal.init": ("fan_in", "input", "fan_in_var", "input_var"),
-           "bal.prune": ("none", "thesis", "phase1")}
+           "bal.prune": ("none", "thesis", "phase1"),
+           "f5.response": ("last", "peak"), "stsp.response": ("last", "peak")}
 
 
 def get(name: str) -> dict[str, Any]:

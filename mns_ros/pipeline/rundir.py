@@ -212,8 +212,14 @@ class RunDir:
 
     def coders(self) -> tuple[AreaCoder, AreaCoder]:
         f5, stsp = self.f5(), self.stsp()
-        return (AreaCoder(f5, self._k_of(f5, "f5_msom.npz"), "F5"),
-                AreaCoder(stsp, self._k_of(stsp, "stsp_msom.npz"), "STSp"))
+        return (self._coder(f5, "f5_msom.npz", "F5"), self._coder(stsp, "stsp_msom.npz", "STSp"))
+
+    def _coder(self, msom: MSOM, name: str, area: str) -> AreaCoder:
+        response = msom.meta.get("response", "last")      # runs before the option: the thesis's
+        try:
+            return AreaCoder(msom, self._k_of(msom, name), area, response)
+        except ValueError as exc:
+            raise RunDirError(f"{self.file(name)}: damaged ({exc})") from None
 
     def mind(self) -> Mind:
         """Every trained part, assembled (inference.Mind); RunDirError if they do not fit."""

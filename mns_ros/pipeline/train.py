@@ -252,8 +252,8 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
         histories[area] = m.train(data, P[key + ".epochs"], progress=progress)
         maps[area] = m
         durations[f"msom_{key}"] = time.perf_counter() - t0
-    f5 = AreaCoder(maps["F5"], P["f5.k"], "F5")
-    stsp = AreaCoder(maps["STSp"], P["stsp.k"], "STSp")
+    f5 = AreaCoder(maps["F5"], P["f5.k"], "F5", P["f5.response"])
+    stsp = AreaCoder(maps["STSp"], P["stsp.k"], "STSp", P["stsp.response"])
 
     # ---------------------------------------------------------------- codes
     t0 = time.perf_counter()
@@ -342,8 +342,8 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
     mind.readout = readout
 
     # ---------------------------------------------------------------- files
-    maps["F5"].save(out / "f5_msom.npz", meta={"area": "F5", "k": f5.k})
-    maps["STSp"].save(out / "stsp_msom.npz", meta={"area": "STSp", "k": stsp.k})
+    maps["F5"].save(out / "f5_msom.npz", meta={"area": "F5", "k": f5.k, "response": f5.response})
+    maps["STSp"].save(out / "stsp_msom.npz", meta={"area": "STSp", "k": stsp.k, "response": stsp.response})
     pf.save(out / "pf_bal.npz")
     stsa.save(out / "stsa_som.npz")
     readout.save(out / "readout.npz")
