@@ -15,7 +15,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Recompute a run's measures on its train and held-out instances "
                                    "from the model files, with the BAL statistics over all trained nets.")
     p.add_argument("run_dir", metavar="RUN_DIR")
-    p.add_argument("--json", action="store_true", help="print JSON (the shape documented in docs/MIND.md)")
+    p.add_argument("--json", action="store_true",
+                   help="print JSON (the shape: docs/MIND.md, \"The measures\")")
     p.set_defaults(func=run)
 
 
@@ -28,7 +29,9 @@ def text(m: dict) -> str:
            f"{m['run'].get('train')} train / {m['run'].get('heldout')} held-out instances "
            f"({m['run'].get('dataset_source')})", "msom (train):"]
     for area in ("F5", "STSp"):
-        out.append(_line(area, m["msom"][area], ("wd", "entropy", "qe", "te")))
+        e = m["msom"][area]
+        out.append(_line(area, e, ("wd", "entropy", "qe", "te"))
+                   + f"  ({e.get('rows', '?')}x{e.get('cols', '?')}, k {e.get('k', '?')}, code {e.get('response', '?')})")
     c = m["codes"]
     out.append(f"codes: unique motor {c['unique_motor_fraction']:.3f} of {c['motor_codes']}, "
                f"unique visual {c['unique_visual_fraction']:.3f} of {c['visual_codes']} (train)")

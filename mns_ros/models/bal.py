@@ -23,7 +23,8 @@ sending units of each matrix (n_x for W_IH, n_h for W_HO and W_HI, n_y for W_OH)
 The thesis writes the normal distribution as N(0; 1/sqrt(n_I + 1)), which may also give
 the variance (the common N(mu; sigma^2) notation): ``init="fan_in_var"`` and
 ``"input_var"`` draw with variance 1/sqrt(n_I + 1), i.e. sigma = (n_I + 1)^(-1/4) (about
-0.25 instead of 0.06 for n_I = 256; docs/MIND.md measures the difference on robot codes).
+0.25 instead of 0.06 for n_I = 256; docs/MIND.md, "Readings and measures worth knowing",
+measures the difference on map codes).
 
 Variant (named, off by default): ``lam_hidden`` gives the weights into the hidden layer
 (W_IH, W_OH) their own learning rate, as in the two-learning-rate BAL of Csiba and Farkas

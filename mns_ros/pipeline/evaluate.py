@@ -4,12 +4,17 @@
 measures, code uniqueness, the live BAL net, mirror activity and its recognition, STSa
 invariance - through the same inference path the live nodes use (mns_ros.pipeline.
 inference), and takes the statistics over all trained BAL nets (which a run does not ship;
-see docs/MIND.md) from the metrics.json that training wrote.
+docs/MIND.md, "What training does") from the metrics.json that training wrote.
 
 Measures (thesis 5.2, 5.3):
-- msom: WD, entropy (bits), QE, TE over every step of the sequences, weights frozen;
+- msom: WD, entropy (bits), QE, TE over every step of the sequences, weights frozen (QE
+  is the mean Euclidean distance of an input to its winner's *input* weights, the context
+  part left out, as in Vanco and Farkas 2010); with the map's size, k and sequence code
+  rule (``response``);
 - codes: share of distinct k-WTA codes before any pruning (the thesis had 42 of 55 motor
-  and 117 of 256 visual);
+  and 117 of 256 visual); ``stsp_nn_recognition``: per perspective, the grasp type of the
+  training view with the most similar STSp code (train: leave one out) - how much grasp
+  information the visual codes keep, before BAL;
 - bal: per direction MSE, patSucc, bitSucc (each unit judged by the correct half of
   [0, 1]); phase 1 on the (motor, self-view) pairs, phase 2 on all (motor, view) pairs;
 - mirror: per perspective, the B direction for an instance's view against the instance's
@@ -111,6 +116,27 @@ def _overlaps(codes: np.ndarray, grasp: np.ndarray, n_units: int, k: int) -> dic
     return out
 
 
+def stsp_nn_recognition(c: Codes, train: np.ndarray, rows: np.ndarray, leave_one_out: bool) -> dict:
+    """A diagnostic beside the mirror read-out: per perspective, the share of views whose
+    STSp code shares the most units with a training view of the right grasp type (same
+    perspective; ``leave_one_out``: an instance is not its own neighbour). It bounds what
+    any read-out after STSp can do with codes this similar, BAL's mirror included."""
+    out = {}
+    if not len(rows) or not len(train):
+        return out
+    n_units = c.mind.stsp.n_units
+    for p, deg in enumerate(PERSPECTIVES):
+        A = np.zeros((len(rows), n_units))
+        T = np.zeros((len(train), n_units))
+        np.put_along_axis(A, c.stsp[rows, p], 1.0, axis=1)
+        np.put_along_axis(T, c.stsp[train, p], 1.0, axis=1)
+        O = A @ T.T
+        if leave_one_out:
+            O[rows[:, None] == train[None, :]] = -1.0
+        out[str(deg)] = float((c.grasp[train][O.argmax(axis=1)] == c.grasp[rows]).mean())
+    return out
+
+
 def _json_float(x: float):
     return None if not np.isfinite(x) else float(x)
 
@@ -184,6 +210,7 @@ def evaluate_mind(mind: Mind, ds, train: np.ndarray, test: np.ndarray, codes: Co
                               ("STSp", mind.stsp, lambda r: [ds.visual[i][p] for i in r
                                                              for p in range(len(PERSPECTIVES))])):
         entry = coder.msom.measures(seqs(train))
+        entry.update({"rows": coder.msom.rows, "cols": coder.msom.cols, "k": coder.k, "response": coder.response})
         if len(test):
             entry["heldout"] = coder.msom.measures(seqs(test))
         out["msom"][area] = entry
@@ -191,6 +218,8 @@ def evaluate_mind(mind: Mind, ds, train: np.ndarray, test: np.ndarray, codes: Co
         d = {"unique_motor_fraction": unique_fraction(c.motor[rows]),
              "unique_visual_fraction": unique_fraction(c.stsp[rows]),
              "motor_codes": int(len(rows)), "visual_codes": int(len(rows) * len(PERSPECTIVES))}
+        if name != "all":
+            d["stsp_nn_recognition"] = stsp_nn_recognition(c, train, rows, leave_one_out=name == "train")
         if name == "train":
             out["codes"].update(d)
         elif len(rows):

@@ -114,8 +114,8 @@ class AreaCoder:
     - ``"peak"`` (ours, a named option): each unit's smallest distance so far in the
       sequence, min_t d_i(t) - equivalently its peak activation max_t y_i(t) (eq. 3.28);
       the sequence code is then the k units that responded most strongly at any step,
-      about the trail of winners the sequence left on the map (docs/MIND.md measures
-      why: with ``last`` the codes of one grasp type mostly coincide).
+      about the trail of winners the sequence left on the map (why, measured:
+      docs/MIND.md, "Why the thesis's model misses held-out recognition").
     ``distances`` holds what the k-WTA last selected from (d, or the running minimum)."""
 
     def __init__(self, msom: MSOM, k: int, area: str, response: str = "last"):

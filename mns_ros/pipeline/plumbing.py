@@ -2,14 +2,16 @@
 tests and ``mns bench graph`` (when no shipped run exists). NOT a model worth looking at:
 the body's scene and camera record 2 grasps per type made by an UNTRAINED executive
 policy (fixed seed: the arm moves, it does not grasp), and levels 2-4 train for a few
-epochs. Every map, code and net has the quick profile's sizes, so speed and data flow are real.
+epochs. Every map, code and net has the thesis's sizes (Table 5.2: F5 12x12, STSp 16x16;
+smaller than the quick profile's), so speed and data flow are real.
 The policy is stored in the run as executive.npz, which cacla_motor loads."""
 from __future__ import annotations
 
 import os
 
 TINY = ("f5.epochs=30", "stsp.epochs=30", "bal.nets=2", "bal.phase1_epochs=400", "bal.phase2_epochs=200",
-        "bal.measure_every=100", "stsa.epochs=8", "split.successful_only=false")
+        "bal.measure_every=100", "stsa.epochs=8", "split.successful_only=false",
+        "f5.rows=12", "f5.cols=12", "f5.sigma_start=6", "stsp.rows=16", "stsp.cols=16", "stsp.sigma_start=8")
 
 
 def plumbing_run(out: str | os.PathLike, seed: int = 0, instances: int = 2):

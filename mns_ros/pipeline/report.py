@@ -274,12 +274,16 @@ def summary_markdown(rd: RunDir, m: dict) -> str:
     if ds.get("source_kind") == "synthetic":
         lines += ["**Synthetic data** (mns_ros.data.synthetic, a toy arm): not robot data.", ""]
     lines += ["## Level 2: maps (train sequences; held out in brackets)", "",
-              "| map | WD | entropy (bits) | QE | TE |", "|---|---|---|---|---|"]
+              "| map | size, k, sequence code | WD | entropy (bits) | QE (input part) | TE |",
+              "|---|---|---|---|---|---|"]
     for area in ("F5", "STSp"):
         e = m["msom"][area]
         h = e.get("heldout", {})
-        lines.append(f"| {area} | " + " | ".join(
+        rule = {"last": "k-WTA of d after the last step (thesis)",
+                "peak": "k-WTA of min over steps of d (peak, ours)"}.get(e.get("response"), "?")
+        lines.append(f"| {area} | {e.get('rows', '?')}x{e.get('cols', '?')}, k = {e.get('k', '?')}, {rule} | " + " | ".join(
             f"{_f(e[k])} ({_f(h.get(k))})" for k in ("wd", "entropy", "qe", "te")) + " |")
+    lines += ["", "Thesis maps (Table 5.2): F5 12x12, STSp 16x16, k = 16, codes after the last step.", ""]
     c = m["codes"]
     lines += ["", "## k-WTA codes: distinct before any pruning", "",
               "| codes | ours, train | ours, held out | ours, all | thesis |", "|---|---|---|---|---|",
