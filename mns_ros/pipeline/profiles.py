@@ -21,7 +21,10 @@ only:
 - STSp 24x24 instead of 16x16: the grasp type sits in small differences of the retina
   trajectories, and a 16x16 map trained on four perspectives does not resolve them;
 - F5 16x16 instead of 12x12: distinct motor codes for every train instance;
-- BAL phase 2 for 600 epochs (pattern success on the train set is 1.0 by epoch ~200).
+- BAL for 1,200 + 400 epochs instead of 600 + 1,200: phase 1 for the thesis's 1,200
+  epochs, which some seeds need on the robot dataset (patSucc B 0.83 after 400, 1.0 after
+  1,200), and phase 2 shorter to stay near five minutes with the larger maps (patSucc B
+  reaches 0.99 within ~300 epochs of phase 2).
 
 Where the thesis gives no value, the choice is ours and is named here: the MSOM and STSa
 neighbourhood widths (the grid's half size down to 0.5, linear), the STSa map size and
@@ -65,7 +68,7 @@ PROFILES["quick"] = dict(PROFILES["faithful"], **{
     "f5.response": "peak", "stsp.response": "peak",
     "f5.rows": 16, "f5.cols": 16, "f5.sigma_start": 8.0,
     "stsp.rows": 24, "stsp.cols": 24, "stsp.sigma_start": 12.0,
-    "bal.phase2_epochs": 600,
+    "bal.phase1_epochs": 1200, "bal.phase2_epochs": 400,
 })
 
 CHOICES = {"stsa.normalize": ("none", "sum"), "stsa.a_b": ("receiving", "winner"),
