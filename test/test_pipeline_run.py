@@ -196,3 +196,18 @@ def test_parts_that_do_not_fit_are_reported(copy, tmp_path):
         copy.validate()
     with pytest.raises(RunDirError, match="do not fit together.*BAL is 36-240-256"):
         copy.mind()
+
+
+def test_per_instance_metadata_follows_the_rows(tmp_path):
+    """A run keeps only some rows of its source (successful grasps); each kept row's
+    recorded placement (what the demo replays) must still be its own."""
+    ds = synthetic_dataset(4, seed=0, spread=2.0)
+    ds.meta["placements"] = [{"row": i, "grasp": int(g)} for i, g in enumerate(ds.grasp)]
+    ds.success[[1, 6]] = False
+    sub = ds.subset([5, 2, 9])
+    assert [p["row"] for p in sub.meta["placements"]] == [5, 2, 9]
+    run = train_tiny(tmp_path / "r", 1, False, ds)
+    kept = run.dataset()
+    assert len(kept) == len(ds) - 2
+    assert [p["grasp"] for p in kept.meta["placements"]] == kept.grasp.tolist()
+    assert 1 not in [p["row"] for p in kept.meta["placements"]]

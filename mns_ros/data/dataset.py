@@ -97,10 +97,16 @@ class GraspDataset:
                 yield i, p, self.visual[i][PERSPECTIVES.index(p)]
 
     def subset(self, indices: Sequence[int]) -> "GraspDataset":
-        idx = list(indices)
+        """The rows ``indices``, in that order. Per-instance metadata (``placements``, one
+        entry per row) is taken along, so that row i and its placement stay together."""
+        idx = [int(i) for i in indices]
+        meta = dict(self.meta)
+        placements = meta.get("placements")
+        if isinstance(placements, list) and len(placements) == len(self):
+            meta["placements"] = [placements[i] for i in idx]
         return GraspDataset(self.grasp[idx], self.instance[idx], self.success[idx],
                             [self.motor[i] for i in idx], [self.visual[i] for i in idx],
-                            self.joint_names, self.joint_range, self.retina_range, dict(self.meta))
+                            self.joint_names, self.joint_range, self.retina_range, meta)
 
     def split(self, test_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
         """Row indices (train, test): per grasp type, a seeded random ``test_fraction`` of

@@ -217,7 +217,7 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
 
     rows = _select_rows(dataset, P["split.successful_only"])
     ds = dataset.subset(rows)
-    ds.meta = dict(dataset.meta, used_rows_of_source=int(len(rows)), source_rows=int(len(dataset)))
+    ds.meta = dict(ds.meta, used_rows_of_source=int(len(rows)), source_rows=int(len(dataset)))   # placements follow the rows
     train, test = ds.split(P["split.test_fraction"], seeds["split"])
     encoding = Encoding.from_dataset(ds)
     manifest = {
