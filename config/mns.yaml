@@ -28,7 +28,7 @@
 /camera:
   ros__parameters:
     run_dir: ""
-    end_timeout: 1.0            # s to wait for a sequence's last keypoints after its END
+    end_timeout: 3.0            # s to wait for a sequence's last keypoints after its END
 
 /f5:
   ros__parameters:
@@ -37,7 +37,7 @@
     publish_activations: true   # SparseCode.activations = exp(-d) per unit
     activity_image: true        # f5/activity (mono8)
     image_scale: 8              # pixels per unit side
-    end_timeout: 1.0
+    end_timeout: 3.0
 
 /stsp:
   ros__parameters:
@@ -46,7 +46,7 @@
     publish_activations: true
     activity_image: true        # stsp/activity
     image_scale: 8
-    end_timeout: 1.0
+    end_timeout: 3.0
 
 /bal_pf:
   ros__parameters:

@@ -59,7 +59,7 @@ class CameraNode(MnsNode):
     DEFAULT_NAME = "camera"
     PARAMS = (
         RUN_DIR,
-        Param("end_timeout", 1.0, "seconds to wait for a sequence's last keypoints after its END",
+        Param("end_timeout", 3.0, "seconds to wait for a sequence's last keypoints after its END",
               range=(0.01, 60.0)),
     )
 

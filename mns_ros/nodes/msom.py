@@ -34,7 +34,7 @@ class MsomNode(MnsNode):
               choices=AREAS),
         RUN_DIR,
         *activity_params("the map's activity exp(-d)", "<area>/activity"),
-        Param("end_timeout", 1.0, "seconds to wait for a sequence's last inputs after its END",
+        Param("end_timeout", 3.0, "seconds to wait for a sequence's last inputs after its END",
               range=(0.01, 60.0)),
     )
 
