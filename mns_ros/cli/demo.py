@@ -235,8 +235,8 @@ def run(args: argparse.Namespace) -> int:
     from ..nodes.graph import GRAPH, RUN_DIR_NODES, default_params_file
     from ..ros.cli_node import cli_node
     from ..ros.graph_client import GraphClient
-    from ..ros.launcher import GraphProcesses, GraphStartError, others_running, start_and_wait
-    from .up import default_log_dir
+    from ..ros.launcher import GraphProcesses, GraphStartError, start_and_wait
+    from .up import default_log_dir, refuse_second_graph
 
     log_dir = args.log_dir or default_log_dir().replace("mns_up-", "mns_demo-")
     overrides = {s.name: {"run_dir": str(rd.path)} for s in GRAPH if s.name in RUN_DIR_NODES}
@@ -254,10 +254,7 @@ def run(args: argparse.Namespace) -> int:
           f"node logs in {log_dir}", flush=True)
     try:
         with cli_node("demo") as node:
-            already = others_running(node, GRAPH)
-            if already:
-                raise CliError(f"a graph is already running on this ROS domain (nodes {', '.join(already)}); "
-                               f"stop it or set another ROS_DOMAIN_ID", code=1)
+            refuse_second_graph(node, GRAPH)
             try:
                 start_and_wait(graph, node, 90.0)
             except GraphStartError as exc:

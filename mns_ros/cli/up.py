@@ -39,7 +39,7 @@ def default_log_dir() -> str:
 def run(args: argparse.Namespace) -> int:
     from ..nodes.graph import RUN_DIR_NODES, default_params_file, select
     from ..ros.cli_node import cli_node
-    from ..ros.launcher import GraphProcesses, others_running
+    from ..ros.launcher import GraphProcesses
 
     params = args.params or default_params_file()
     if not os.path.exists(params):
@@ -69,10 +69,7 @@ def run(args: argparse.Namespace) -> int:
     old = signal.signal(signal.SIGTERM, on_term)
     try:
         with cli_node("up") as node:
-            already = others_running(node, specs)
-        if already:
-            raise CliError(f"a graph is already running on this ROS domain (nodes {', '.join(already)}); "
-                           f"stop it or set another ROS_DOMAIN_ID", code=1)
+            refuse_second_graph(node, specs)
         graph.start()
         print(f"mns up: {len(graph.children)} nodes, params {params}")
         print(f"logs: {log_dir}/<node>.log")
@@ -154,3 +151,13 @@ def _died(graph, c=None) -> str:
     last = c.tail(3).strip().splitlines()
     why = last[-1] if last else "no output"
     return f"node {c.spec.name} exited with status {c.proc.returncode}: {why} (log: {c.log_path})"
+
+
+def refuse_second_graph(node, specs) -> None:
+    """CliError (exit 1) when nodes of ``specs`` already run on this ROS domain: two graphs
+    on one domain would answer each other's grasps."""
+    from ..ros.launcher import others_running
+    already = others_running(node, specs)
+    if already:
+        raise CliError(f"a graph is already running on this ROS domain (nodes {', '.join(already)}); "
+                       f"stop it or set another ROS_DOMAIN_ID", code=1)
