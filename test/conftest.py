@@ -26,7 +26,10 @@ def pytest_report_header(config):
 
 
 def pytest_sessionfinish(session, exitstatus):
-    shutil.rmtree(_LOG_DIR, ignore_errors=True)
+    if exitstatus == 0:
+        shutil.rmtree(_LOG_DIR, ignore_errors=True)
+    else:               # the nodes' logs are what tells why a graph test failed: keep them
+        print(f"\nnode logs of this failed run kept in {_LOG_DIR}")
 
 
 @pytest.fixture

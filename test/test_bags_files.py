@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 import bag_publisher as episodes
-from mns_ros.bags.dataset import dataset_from_bags, motor_scale
+from mns_ros.bags.dataset import dataset_from_bags
 from mns_ros.bags.grasps import grasp_sequences, grasps
 from mns_ros.bags.reader import BagError, open_bag, read_messages, read_raw
 from mns_ros.bags.recover import recover_bag
@@ -348,7 +348,9 @@ RETINA_RANGE = np.array([[0.0, 320.0], [0.0, 240.0]] * 20)
 
 
 def expected_dataset_rows(seq: int, steps: int):
-    motor = motor_scale(np.array([episodes.joint_positions(seq, s) for s in range(steps)]), JOINT_RANGE)
+    q = np.array([episodes.joint_positions(seq, s) for s in range(steps)])
+    lo, hi = JOINT_RANGE[:, 0], JOINT_RANGE[:, 1]
+    motor = np.clip(2.0 * (q - lo) / (hi - lo) - 1.0, -1.0, 1.0).astype(np.float32)   # clipped, as the live F5 maps it
     visual = np.array([[episodes.retina(seq, s, p) for s in range(steps)] for p in PERSPECTIVES],
                       dtype=np.float32)
     return motor, visual

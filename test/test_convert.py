@@ -7,11 +7,10 @@ from geometry_msgs.msg import Point
 from mns_msgs.msg import Keypoints, SparseCode
 from sensor_msgs.msg import JointState
 
-from mns_ros.nodes.convert import (BadMessage, activity_image, code_bits, joint_vector, keypoint_array,
+from mns_ros.nodes.convert import (BadMessage, activity_image, code_bits, joint_positions, keypoint_array,
                                    keypoints_actor, make_code, retina_array)
 
 NAMES = [f"j{i}" for i in range(16)]
-RANGE = np.tile([-1.0, 3.0], (16, 1))
 
 
 def cause(fn, *args):
@@ -20,12 +19,12 @@ def cause(fn, *args):
     return e.value.cause
 
 
-def test_joint_vector_rescales_and_checks():
-    msg = JointState(name=list(reversed(NAMES)) + ["extra"], position=[1.0] * 16 + [9.0])
-    assert np.allclose(joint_vector(msg, NAMES, RANGE), 0.0)   # 1.0 is the middle of [-1, 3]
-    assert cause(joint_vector, JointState(name=NAMES, position=[0.0] * 15), NAMES, RANGE) == "wrong_length"
-    assert cause(joint_vector, JointState(name=["a"] * 16, position=[0.0] * 16), NAMES, RANGE) == "unknown_joint_names"
-    assert cause(joint_vector, JointState(name=NAMES, position=[float("nan")] + [0.0] * 15), NAMES, RANGE) == "nan"
+def test_joint_positions_reorders_and_checks():
+    msg = JointState(name=list(reversed(NAMES)) + ["extra"], position=[float(i) for i in range(16)] + [9.0])
+    assert joint_positions(msg, NAMES).tolist() == [float(15 - i) for i in range(16)]   # ours, in our order
+    assert cause(joint_positions, JointState(name=NAMES, position=[0.0] * 15), NAMES) == "wrong_length"
+    assert cause(joint_positions, JointState(name=["a"] * 16, position=[0.0] * 16), NAMES) == "unknown_joint_names"
+    assert cause(joint_positions, JointState(name=NAMES, position=[float("nan")] + [0.0] * 15), NAMES) == "nan"
 
 
 def test_keypoints_and_retina_checks():

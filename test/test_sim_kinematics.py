@@ -6,7 +6,8 @@ import pytest
 from mns_ros.sim import kinematics as kin
 from mns_ros.sim import model as mdl
 from mns_ros.sim.arm import ArmSim
-from mns_ros.sim.camera import PinholeCamera, rescale, retina_range, rotate_about_workspace
+from mns_ros.data.dataset import to_unit
+from mns_ros.sim.camera import PinholeCamera, retina_range, rotate_about_workspace
 from mns_ros.sim.tasks import WORKSPACE_CENTRE
 
 
@@ -116,6 +117,7 @@ def test_retina_rescaling_is_fixed_and_bounded():
     rng = np.random.default_rng(0)
     px = rng.uniform(0, 300, (50, 40))
     rr = retina_range(px)
-    v = rescale(px, rr)
+    v = to_unit(px, rr)
     assert v.min() >= -1 and v.max() <= 1 and v.min() < -0.8 and v.max() > 0.8
-    assert (rescale(px + 1000, rr) == 1.0).all()          # out of range clips, never grows
+    assert (to_unit(px + 1000, rr) == 1.0).all()          # out of range clips, never grows
+    assert v.dtype == np.float32                            # as a dataset stores it

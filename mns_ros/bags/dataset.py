@@ -9,7 +9,7 @@ Per complete grasp (START..END of one sequence_id, :mod:`mns_ros.bags.grasps`):
 - motor rows: for each step, the ``sensor_msgs/JointState`` in force at the step's time,
   i.e. the last one whose header stamp is not later than the step's Keypoints header stamp
   (both carry simulation time), its positions in ``joint_names`` order, mapped linearly
-  from ``joint_range`` to [-1, 1] as the dataset stores them.
+  from ``joint_range`` to [-1, 1] and clipped (``to_unit``), as the live F5 node maps them.
 A grasp whose visual steps or perspectives are incomplete raises ValueError naming it."""
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from ..data.dataset import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES, GraspDataset
+from ..data.dataset import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES, GraspDataset, to_unit
 from .grasps import GRASP_EVENT_TOPIC, GraspSequence, grasp_sequences
 from .reader import Bag, BagError, open_bag, read_messages
 
@@ -94,12 +94,6 @@ def visual_rows(seq: GraspSequence, topic: str = VISUAL_TOPIC) -> tuple[np.ndarr
     return visual, stamps
 
 
-def motor_scale(positions: np.ndarray, joint_range: np.ndarray) -> np.ndarray:
-    """Radians to [-1, 1]: joint_range[:, 0] -> -1, joint_range[:, 1] -> 1."""
-    lo, hi = joint_range[:, 0], joint_range[:, 1]
-    return (2.0 * (positions - lo) / (hi - lo) - 1.0).astype(np.float32)
-
-
 def dataset_from_bags(bags: Iterable[str | Path | Bag], joint_names: Sequence[str],
                       joint_range: np.ndarray, retina_range: np.ndarray, actor: str = "self",
                       joint_topic: str = JOINT_TOPIC, visual_topic: str = VISUAL_TOPIC,
@@ -132,7 +126,7 @@ def dataset_from_bags(bags: Iterable[str | Path | Bag], joint_names: Sequence[st
                 continue
             v, stamps = visual_rows(seq, visual_topic)
             try:
-                m = motor_scale(track.at(stamps), joint_range)
+                m = to_unit(track.at(stamps), joint_range)
             except ValueError as exc:
                 raise ValueError(f"bag '{bag.path}', grasp {g.sequence_id}: {exc}") from None
             origin.append({"bag": str(bag.path), "sequence_id": g.sequence_id})

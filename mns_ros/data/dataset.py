@@ -28,6 +28,17 @@ KIND = "grasp_dataset"
 VERSION = 1
 
 
+def to_unit(values, ranges) -> np.ndarray:
+    """Values (..., n) over per-value ranges (n, 2) to [-1, 1]: ranges[:, 0] -> -1,
+    ranges[:, 1] -> 1, clipped, as float32. The one mapping of raw angles and pixels to map
+    inputs: the dataset stores exactly these numbers, and the live nodes feed the maps the
+    same ones, so a sequence encoded offline and live gives the same code (float64 inputs
+    would differ in the last bits and can tip a near-tie in a map's k-WTA)."""
+    r = np.asarray(ranges, dtype=np.float64)
+    out = 2.0 * (np.asarray(values, dtype=np.float64) - r[:, 0]) / (r[:, 1] - r[:, 0]) - 1.0
+    return np.clip(out, -1.0, 1.0).astype(np.float32)
+
+
 def grasp_index(name: str) -> int:
     """Index of a grasp name; ValueError naming the allowed ones otherwise."""
     try:

@@ -7,6 +7,7 @@ joint angles (the motor sequence) and the 20 keypoints. The visual sequences are
 the thesis made them: the self-observed 3-D trajectory (0 deg) is turned about the
 vertical axis through the workspace by 90, 180 and 270 deg and each is projected onto the
 right eye (mns_ros.sim.camera). Motor values are rescaled per DoF over the joint ranges,
+(``to_unit``, clipped, as the live nodes rescale them)
 retina values per value over one range fitted to all perspectives of the whole dataset
 (``retina_range``, kept in the file for live use).
 
@@ -22,7 +23,7 @@ from ..sim import camera as cam
 from ..sim import kinematics as kin
 from ..sim import tasks
 from ..sim.arm import ArmSim
-from .dataset import GRASPS, PERSPECTIVES, GraspDataset
+from .dataset import GRASPS, PERSPECTIVES, GraspDataset, to_unit
 
 START_NOISE_DEG = 10.0
 
@@ -61,8 +62,8 @@ def build_dataset(records: list, meta: dict) -> GraspDataset:
     joint_range = kin.JOINT_RANGE.copy()
     pixels = [perspective_pixels(rec.keypoints) for _, _, rec in records]
     rr = cam.retina_range(np.concatenate([p.reshape(-1, cam.N_RETINA) for p in pixels]))
-    motor = [cam.rescale(rec.motor, joint_range) for _, _, rec in records]
-    visual = [cam.rescale(p, rr) for p in pixels]
+    motor = [to_unit(rec.motor, joint_range) for _, _, rec in records]
+    visual = [to_unit(p, rr) for p in pixels]
     order = sorted(range(len(records)), key=lambda k: (GRASPS.index(records[k][0]), records[k][1]))
     success = np.array([records[k][2].success for k in order])
     per_grasp = {g: float(np.mean([r.success for gg, _, r in records if gg == g])) for g in GRASPS}

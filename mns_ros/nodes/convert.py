@@ -42,14 +42,6 @@ def joint_positions(msg: JointState, names: Sequence[str]) -> np.ndarray:
     return q
 
 
-def joint_vector(msg: JointState, names: Sequence[str], joint_range: np.ndarray) -> np.ndarray:
-    """``joint_positions`` rescaled per DoF to [-1, 1] with ``joint_range`` (thesis 5.1.1),
-    clipped as :class:`mns_ros.pipeline.inference.Encoding` does."""
-    q = joint_positions(msg, names)
-    lo, hi = joint_range[:, 0], joint_range[:, 1]
-    return np.clip(2.0 * (q - lo) / (hi - lo) - 1.0, -1.0, 1.0)
-
-
 # --- keypoints and retina ----------------------------------------------------------------
 def keypoint_array(msg: Keypoints) -> np.ndarray:
     """The (20, 3) keypoint positions of a Keypoints message."""

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data.dataset import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES
+from ..data.dataset import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES, to_unit
 from ..models.bal import BAL
 from ..models.io import ModelFileError, load_npz, save_npz
 from ..models.kwta import code_from_indices, kwta_indices
@@ -52,8 +52,8 @@ READOUT_VERSION = 1
 class Encoding:
     """How raw sensor values become the [-1, 1] inputs of the maps (thesis 5.1.1), from the
     dataset the run was trained on: joint angles (radians) per DoF by ``joint_range``,
-    retina pixels per coordinate by ``retina_range``. Values outside a range are clipped
-    to [-1, 1] (as ``mns_ros.nodes.convert.joint_vector`` does)."""
+    retina pixels per coordinate by ``retina_range``, with the dataset's own mapping
+    (:func:`mns_ros.data.dataset.to_unit`: clipped to [-1, 1], float32)."""
     joint_names: tuple[str, ...]
     joint_range: np.ndarray      # (16, 2) radians -> -1, 1
     retina_range: np.ndarray     # (40, 2) pixels -> -1, 1
@@ -73,18 +73,13 @@ class Encoding:
         object.__setattr__(self, "joint_range", jr)
         object.__setattr__(self, "retina_range", rr)
 
-    @staticmethod
-    def _rescale(v, r: np.ndarray) -> np.ndarray:
-        v = np.asarray(v, dtype=np.float64)
-        return np.clip(2.0 * (v - r[:, 0]) / (r[:, 1] - r[:, 0]) - 1.0, -1.0, 1.0)
-
     def motor(self, radians) -> np.ndarray:
         """(..., 16) joint angles in ``joint_names`` order -> [-1, 1]."""
-        return self._rescale(radians, self.joint_range)
+        return to_unit(radians, self.joint_range)
 
     def retina(self, pixels) -> np.ndarray:
         """(..., 40) retina pixels (u, v per point) -> [-1, 1]."""
-        return self._rescale(pixels, self.retina_range)
+        return to_unit(pixels, self.retina_range)
 
     def to_json(self) -> dict:
         return {"joint_names": list(self.joint_names), "joint_range": self.joint_range.tolist(),

@@ -95,8 +95,3 @@ def retina_range(pixels: np.ndarray, margin: float = 0.05, min_span: float = 4.0
     return np.stack([mid - half, mid + half], axis=1)
 
 
-def rescale(values: np.ndarray, ranges: np.ndarray, clip: bool = True) -> np.ndarray:
-    """Map values (..., n) over per-value ranges (n, 2) to [-1, 1] (clipped by default)."""
-    ranges = np.asarray(ranges, dtype=float)
-    out = 2.0 * (np.asarray(values, dtype=float) - ranges[:, 0]) / (ranges[:, 1] - ranges[:, 0]) - 1.0
-    return np.clip(out, -1.0, 1.0) if clip else out
