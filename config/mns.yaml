@@ -24,6 +24,7 @@
     seed: 0                     # placements of requests that name none
     place_object_service: /arm_sim/place_object
     service_timeout: 5.0        # s
+    service_retry: 1.0          # s without an answer before PlaceObject is sent again
 
 /camera:
   ros__parameters:

@@ -161,3 +161,29 @@ def test_arm_sim_clock_follows_the_steps_and_its_services(processes, ros_node):
     for _ in range(50):
         spin()
     assert 0 in clock[n:]                                              # reset: back to zero
+
+
+def test_a_grasp_the_motor_node_gives_up_is_reported_with_its_reason(graph_run, processes, ros_node):
+    """Without the simulator's PlaceObject service the motor node abandons the grasp; the
+    GraphClient (as mns demo) hears why on /rosout instead of waiting for a RESULT."""
+    from mns_ros.ros.graph_client import GraphClient
+
+    processes(*node_argv("arm_sim", "real_time_factor:=4.0"))
+    processes(*node_argv("cacla_motor", f"run_dir:={graph_run.path}", "home_steps:=2",
+                         "place_object_service:=/nowhere/place_object", "service_timeout:=0.5"))
+    spin = lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t)     # noqa: E731
+    client = GraphClient(ros_node, graph_run.encoding().joint_names, spin_once=spin)
+    assert not client.wait_connected(60, topics=["/mns/grasp_event", "/joint_states"])
+    # the motor node takes requests once it has the arm's joint states
+    seq = None
+    for _ in range(200):
+        try:
+            seq = client.request(0, 0, timeout=30)
+            break
+        except RuntimeError as exc:
+            assert "no joint states" in str(exc), exc
+            spin(0.05)
+    assert seq is not None
+    assert client.wait_done(seq, 60) is None
+    assert client.abandoned.get(seq) == "no /nowhere/place_object service (is arm_sim running?)", client.abandoned
+    assert seq not in client.sequences or client.sequences[seq].start is None     # no START went out

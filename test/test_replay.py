@@ -391,7 +391,9 @@ def test_an_interrupted_demo_finishes_its_bag(graph_run, tmp_path, ros_node):
                   reader.messages([c for c in reader.connections if c.topic == "/mns/grasp_event"])]
     assert set(counts) == set(RECORD_TOPICS) and counts == {t: i.count for t, i in opened.topics.items()}
     assert types["/mns/grasp_event"] == "mns_msgs/msg/GraspEvent" and types["/joint_states"] == "sensor_msgs/msg/JointState"
-    assert len(events) == counts["/mns/grasp_event"] >= 3                     # START, END, RESULT of one
+    # START and END of one grasp at least: its RESULT comes after the hold, which the Ctrl-C
+    # may cut short
+    assert len(events) == counts["/mns/grasp_event"] >= 2
 
 
 def test_a_killed_demo_leaves_a_readable_bag(graph_run, tmp_path, ros_node, mns):

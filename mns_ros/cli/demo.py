@@ -280,8 +280,7 @@ def run(args: argparse.Namespace) -> int:
                     print("\nthe robot grasps by itself (F5 from its own movement, STSp from its own view):"
                           if actor == 0 else
                           "\nthe demonstrator grasps; the robot only watches (held-out instances):", flush=True)
-                row = _one_grasp(client, graph, live, mind, actor, g, p, placement, label, args.timeout,
-                                 failures, t_start)
+                row = _one_grasp(client, live, actor, g, p, placement, label, args.timeout, failures)
                 if row is not None:
                     rows.append(row)
                 dead = graph.dead()
@@ -366,7 +365,19 @@ def _finish_recording(recording, failures: list[str]) -> dict | None:
                     f"(finished; `mns bag info {s.path}`)" + (f"; nothing on {', '.join(empty)}" if empty else "")}
 
 
-def _one_grasp(client, graph, live, mind, actor, g, p, placement, label, timeout, failures, t_start):
+def _one_grasp(client, live, actor, g, p, placement, label, timeout, failures, attempts: int = 2):
+    """One grasp, asked again (once by default) if cacla_motor abandons it: the reasons it
+    can (the simulator's service not found or not answering in time, no object pose) are
+    passing ones, and a demo should not lose a grasp to them. Each abandonment is shown."""
+    for attempt in range(attempts):
+        row = _attempt(client, live, actor, g, p, placement, label, timeout, failures,
+                       last=attempt == attempts - 1)
+        if row != "again":
+            return row
+    return None
+
+
+def _attempt(client, live, actor, g, p, placement, label, timeout, failures, last: bool):
     who = "robot" if actor == 0 else "other"
     head = f"  {who:<5} {GRASP_NAMES[g]:<9} {p:>3} deg  {label:<13}"
     try:
@@ -385,8 +396,15 @@ def _one_grasp(client, graph, live, mind, actor, g, p, placement, label, timeout
     live.last = ""
     if s is None:
         got = client.sequences.get(seq)
-        what = "no RESULT event" if got is None or got.result is None else "no final mirror code or recognition"
-        failures.append(f"sequence {seq} ({who} {GRASP_NAMES[g]} at {p} deg): {what} within {timeout:g} s")
+        if seq in client.abandoned and not last:
+            print(f"{head}  abandoned by cacla_motor ({client.abandoned[seq]}); asking again", flush=True)
+            return "again"
+        if seq in client.abandoned:
+            what = f"cacla_motor abandoned it: {client.abandoned[seq]}"
+        else:
+            what = ("no RESULT event" if got is None or got.result is None else
+                    "no final mirror code or recognition") + f" within {timeout:g} s"
+        failures.append(f"sequence {seq} ({who} {GRASP_NAMES[g]} at {p} deg): {what}")
         print(f"{head}  incomplete: {what}", flush=True)
         return None
     mirror = list(s.final("mirror").active)

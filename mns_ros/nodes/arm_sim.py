@@ -203,6 +203,7 @@ class ArmSimNode(MnsNode):
             response.success, response.message = False, str(exc)
             return response
         self.count("objects_placed")
+        response.sim_time = time_msg(seconds_to_ns(self.sim.time))
         response.success = True
         response.message = (f"{grasp} object for {actor} at ({state.position[0]:.3f}, {state.position[1]:.3f}, "
                             f"{state.position[2]:.3f}) m (world)")

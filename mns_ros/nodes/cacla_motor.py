@@ -6,9 +6,10 @@ demonstrator's, through one grasp on request, and announce the sequence.
 once with its sequence id. Then, one control step per joint state of the acting arm:
 1. home: the arm is sent to its home posture for ``home_steps`` steps;
 2. the object is placed (``/arm_sim/place_object``; for the demonstrator, where it
-   stands) and left to settle for ``settle_steps`` steps;
+   stands; sent again after ``service_retry`` s without an answer) and left to settle for
+   ``settle_steps`` steps;
 3. the policy begins on the object as the arm sees it (``arm/object_pose``, in the
-   actor's own frame) and the measured posture s_0; each state s_k gives the next targets
+   actor's own frame; the first pose stamped after the placement) and the measured posture s_0; each state s_k gives the next targets
    on ``arm/command`` (``demonstrator/arm/command``) until the policy is done;
    ``mns/grasp_event`` START is stamped with s_1, END with the last state s_n and
    ``steps`` = n: the sequence is the states s_1..s_n, exactly the rows the dataset
@@ -29,6 +30,7 @@ from mns_msgs.srv import PlaceObject, RequestGrasp
 from sensor_msgs.msg import JointState
 
 from ..data.dataset import GRASPS, PERSPECTIVES
+from ..ros.abandoned import ABANDONED
 from ..ros.qos import EVENTS, STREAM
 from ._common import resolve_run_dir, time_msg
 from .base import MnsNode, Param, StartupError, run
@@ -73,6 +75,9 @@ class Job:
     n: int = 0                         # steps of the sequence
     since: float = field(default_factory=time.monotonic)
     future: object = None
+    request: object = None             # the PlaceObject request (sent again if unanswered)
+    sent: float = 0.0                  # when the latest PlaceObject request went out
+    placed_ns: int = -1                # simulation time of the placement (its answer)
     rest_z: float = 0.0
     held: float = 0.0
     last_t: int = -1
@@ -94,6 +99,8 @@ class CaclaMotorNode(MnsNode):
         Param("seed", 0, "seed of the random placements of requests that give none", range=(0, 2**31 - 1)),
         Param("place_object_service", "/arm_sim/place_object", "the simulator's PlaceObject service"),
         Param("service_timeout", 5.0, "seconds to wait for the simulator's services", range=(0.1, 120.0)),
+        Param("service_retry", 1.0, "seconds after which an unanswered PlaceObject request is sent again "
+                                    "(a reply is lost when it races the client's discovery)", range=(0.05, 60.0)),
     )
 
     def __init__(self, name: str | None = None, **kwargs):
@@ -216,16 +223,25 @@ class CaclaMotorNode(MnsNode):
                 if result is None or not result.success:
                     self._abort(job, f"the simulator refused the object: {getattr(result, 'message', 'no answer')}")
                     return
-                job.phase, job.k = "settle", 0
+                job.placed_ns = stamp_ns(result.sim_time)
+                job.phase, job.k, job.since = "settle", 0, time.monotonic()
             elif time.monotonic() - job.since > self.p.service_timeout:
                 self._abort(job, f"{self.p.place_object_service} did not answer within {self.p.service_timeout:g} s")
+            elif time.monotonic() - job.sent > self.p.service_retry:
+                # placing again is harmless before the grasp; the answer to either will do
+                self.count("place_retries")
+                self._call_place(job)
         elif job.phase == "settle":
             if job.k >= self.p.settle_steps:
                 job.phase, job.k = "begin", 0
         elif job.phase == "begin":             # s_0: the policy starts here
             pose = self.pose[job.actor]
-            if pose is None:
-                self._abort(job, f"no object pose on {OBJECT_TOPIC[job.actor]}")
+            if pose is None or pose[0] <= job.placed_ns:
+                # topics are not ordered with each other: the pose of the new object may
+                # come after joint states stamped later; never start on the previous one
+                if time.monotonic() - job.since > self.p.service_timeout:
+                    self._abort(job, f"no pose of the placed object on {OBJECT_TOPIC[job.actor]} "
+                                     f"within {self.p.service_timeout:g} s")
                 return
             _, position, yaw = pose
             self.policy.begin(ObjectInfo(job.grasp, position, np.asarray(job.placement.size), yaw), q)
@@ -267,8 +283,15 @@ class CaclaMotorNode(MnsNode):
                                   perspective=job.perspective if job.actor == "other" else 0, yaw=pl.yaw)
         req.position.x, req.position.y = float(pl.xy[0]), float(pl.xy[1])
         req.size = [float(v) for v in pl.size]
-        job.future = self.place.call_async(req)
+        job.request = req
         job.phase, job.k, job.since = "place", 0, time.monotonic()
+        self._call_place(job)
+
+    def _call_place(self, job: Job) -> None:
+        if job.future is not None:
+            self.place.remove_pending_request(job.future)     # its answer was lost
+        job.future = self.place.call_async(job.request)
+        job.sent = time.monotonic()
 
     def _finish(self, job: Job, success: bool) -> None:
         self._event(job, GraspEvent.PHASE_RESULT, job.end_t, success)
@@ -280,7 +303,7 @@ class CaclaMotorNode(MnsNode):
         self.job = None
 
     def _abort(self, job: Job, why: str) -> None:
-        self.get_logger().warning(f"sequence {job.seq} ({job.grasp} by {job.actor}) abandoned: {why}")
+        self.get_logger().warning(ABANDONED.format(seq=job.seq, grasp=job.grasp, actor=job.actor, why=why))
         self.count("grasps_abandoned")
         self.job = None
 

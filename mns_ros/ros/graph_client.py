@@ -90,6 +90,9 @@ class GraphClient:
         sub(JointState, "/demonstrator/joint_states", lambda m: self._on_joints(1, m), STREAM)
         self.motor_client = node.create_client(RequestGrasp, motor_service)
         self._RequestGrasp = RequestGrasp
+        self.abandoned: dict[int, str] = {}       # seq -> why cacla_motor gave it up
+        from rcl_interfaces.msg import Log
+        self._rosout = node.create_subscription(Log, "/rosout", self._on_log, 100)
 
     def _subscribe(self, msg_type, topic: str, callback, qos) -> None:
         self.subscriptions[topic] = self.node.create_subscription(msg_type, topic, callback, qos)
@@ -169,6 +172,15 @@ class GraphClient:
             return
         self._joints[actor].append((_ns(msg.header.stamp), q))
 
+    def _on_log(self, msg) -> None:
+        """cacla_motor logs a grasp it gives up as a warning (its ABANDONED format): the
+        sequence then has no events, so a waiter learns why instead of timing out."""
+        from .abandoned import parse_abandoned
+        if msg.name.rsplit(".", 1)[-1] == "cacla_motor":
+            found = parse_abandoned(msg.msg)
+            if found is not None:
+                self.abandoned[found[0]] = found[1]
+
     def _on_input(self, msg) -> None:
         if msg.sequence_id:
             self._seq(msg.sequence_id).inputs.append(msg)
@@ -223,9 +235,11 @@ class GraphClient:
     def wait_done(self, seq: int, timeout: float, need: tuple[str, ...] = ("mirror",),
                   recognitions: tuple[str, ...] = ()) -> Sequence | None:
         """Wait until the sequence has its RESULT, the final codes of ``need`` and the final
-        recognitions of ``recognitions``; the Sequence, or None on timeout."""
+        recognitions of ``recognitions``; the Sequence, or None on timeout or when
+        cacla_motor abandoned the grasp (``abandoned[seq]`` says why)."""
         def done() -> bool:
             s = self.sequences.get(seq)
             return (s is not None and s.result is not None and all(s.final(k) is not None for k in need)
                     and all(s.final_recognition(r) is not None for r in recognitions))
-        return self.sequences[seq] if self.poll(done, timeout) else None
+        self.poll(lambda: done() or seq in self.abandoned, timeout)
+        return self.sequences[seq] if done() else None
