@@ -1,6 +1,7 @@
 """The nodes' pieces without a running graph: a bad parameter or a damaged run stops a node
 at start-up with one line naming it; the camera projects exactly as the dataset was made;
-commands by joint name; the gate starts a new timeline when time goes back."""
+commands by joint name; the gate starts a new timeline when time goes back; the motor node
+asks again for a placement left unanswered and reports a grasp it gives up."""
 from __future__ import annotations
 
 import shutil
@@ -163,27 +164,68 @@ def test_arm_sim_clock_follows_the_steps_and_its_services(processes, ros_node):
     assert 0 in clock[n:]                                              # reset: back to zero
 
 
-def test_a_grasp_the_motor_node_gives_up_is_reported_with_its_reason(graph_run, processes, ros_node):
-    """Without the simulator's PlaceObject service the motor node abandons the grasp; the
-    GraphClient (as mns demo) hears why on /rosout instead of waiting for a RESULT."""
+def arm_and_motor(graph_run, processes, ros_node, *motor_params: str):
+    """arm_sim at 4x real time and cacla_motor with ``motor_params``; a GraphClient on them."""
     from mns_ros.ros.graph_client import GraphClient
 
     processes(*node_argv("arm_sim", "real_time_factor:=4.0"))
-    processes(*node_argv("cacla_motor", f"run_dir:={graph_run.path}", "home_steps:=2",
-                         "place_object_service:=/nowhere/place_object", "service_timeout:=0.5"))
+    processes(*node_argv("cacla_motor", f"run_dir:={graph_run.path}", "home_steps:=2", *motor_params))
     spin = lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t)     # noqa: E731
     client = GraphClient(ros_node, graph_run.encoding().joint_names, spin_once=spin)
     assert not client.wait_connected(60, topics=["/mns/grasp_event", "/joint_states"])
-    # the motor node takes requests once it has the arm's joint states
-    seq = None
+    return client
+
+
+def request_when_ready(client, grasp: int) -> int:
+    """A grasp by the robot, asked until the motor node has the arm's joint states."""
     for _ in range(200):
         try:
-            seq = client.request(0, 0, timeout=30)
-            break
+            return client.request(grasp, 0, timeout=30)
         except RuntimeError as exc:
             assert "no joint states" in str(exc), exc
-            spin(0.05)
-    assert seq is not None
+            client.spin_once(0.05)
+    raise AssertionError("cacla_motor never took the request")
+
+
+def test_a_grasp_the_motor_node_gives_up_is_reported_with_its_reason(graph_run, processes, ros_node):
+    """Without the simulator's PlaceObject service the motor node abandons the grasp; the
+    GraphClient (as mns demo) hears why on /rosout instead of waiting for a RESULT."""
+    client = arm_and_motor(graph_run, processes, ros_node,
+                           "place_object_service:=/nowhere/place_object", "service_timeout:=0.5")
+    # the motor node takes requests once it has the arm's joint states
+    seq = request_when_ready(client, 0)
     assert client.wait_done(seq, 60) is None
     assert client.abandoned.get(seq) == "no /nowhere/place_object service (is arm_sim running?)", client.abandoned
     assert seq not in client.sequences or client.sequences[seq].start is None     # no START went out
+
+
+def test_an_unanswered_placement_is_asked_again(graph_run, processes, ros_node):
+    """A PlaceObject reply lost on the way (here: a server that answers its first request
+    only after the second came, too late to count) does not lose the grasp: cacla_motor
+    sends the request again and goes on with the answer to the second. The object is never
+    really placed here, so the grasp then stops at the pose check, which says so."""
+    from mns_msgs.srv import PlaceObject
+    from rclpy.callback_groups import ReentrantCallbackGroup
+    from rclpy.task import Future
+
+    requests, first_may_answer = [], Future()
+
+    async def place(request, response):
+        requests.append(request)
+        if len(requests) == 1:
+            await first_may_answer            # the first reply is held back ...
+        elif not first_may_answer.done():
+            first_may_answer.set_result(True)  # ... until the request came again
+        response.success, response.message = True, "placed (test server)"
+        return response
+
+    # reentrant: the held-back first request must not keep the second (or anything else
+    # of this node) from being served
+    ros_node.create_service(PlaceObject, "/test/place_object", place, callback_group=ReentrantCallbackGroup())
+    client = arm_and_motor(graph_run, processes, ros_node, "place_object_service:=/test/place_object",
+                           "service_retry:=0.5", "service_timeout:=3.0")
+    seq = request_when_ready(client, 2)
+    assert client.wait_done(seq, 60) is None
+    assert len(requests) >= 2 and all(r.grasp == 2 for r in requests)
+    assert requests[0].position.x == requests[1].position.x and list(requests[0].size) == list(requests[1].size)
+    assert client.abandoned.get(seq) == "no pose of the placed object on arm/object_pose within 3 s"
