@@ -385,3 +385,20 @@ def test_dataset_names_the_grasp_with_missing_views(tmp_path):
     with pytest.raises(ValueError, match="lacks joint"):
         dataset_from_bags([tmp_path / "bag"], ["elbow"] + list(episodes.JOINTS[1:]), JOINT_RANGE,
                           RETINA_RANGE)
+
+
+def test_sequence_gaps_count_what_each_publisher_sent_and_never_came():
+    from mns_ros.bags.recorder import SequenceGaps
+
+    gaps = SequenceGaps()
+    a, b = {"data": b"\x01" * 16}, {"data": b"\x02" * 16}
+    for seq in (1, 2, 3, 7, 8):                 # 4, 5, 6 of publisher a lost
+        gaps.see("/joint_states", a, seq)
+    for seq in (1, 2, 3):                       # another publisher counts on its own
+        gaps.see("/joint_states", b, seq)
+    for seq in (5, 6, 9):                       # first seen at 5: joined late, no loss; 7, 8 lost
+        gaps.see("/f5/code", a, seq)
+    gaps.see("/f5/code", a, 4)                  # out of order: no loss, no going back
+    gaps.see("/clock", None, 5)                 # a middleware without numbers: nothing counted
+    gaps.see("/clock", a, None)
+    assert gaps.lost == {"/joint_states": 3, "/f5/code": 2}

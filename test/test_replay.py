@@ -157,6 +157,7 @@ def test_the_demo_bag_holds_what_the_demo_saw(demo_recording, mns):
 
     assert demo_recording.proc.returncode == 0, demo_recording.proc.stdout[-3000:] + demo_recording.proc.stderr
     rows, bag = demo_recording.result["grasps"], demo_recording.bag
+    assert demo_recording.result["bag"]["lost"] == {}       # nothing the graph sent went missing
     info = mns("bag", "info", str(bag), "--json")
     assert info.returncode == 0, info.stderr
     doc = json.loads(info.stdout)

@@ -24,7 +24,10 @@ from .writer import BagWriter
 
 EXCLUDED_BY_DEFAULT = ("/rosout", "/parameter_events")
 DISCOVERY_PERIOD_S = 0.1      # ros2 bag record polls the graph every 100 ms too
-SUBSCRIPTION_DEPTH = 100      # bursts of a fast graph wait here, not in the sender's queue
+# Bursts of a fast graph wait here while the recorder's process is starved of CPU: a
+# reliable keep-last reader still drops its oldest sample when its queue is full (seen with
+# 100 on a loaded 2-core machine). Losses are counted from the publishers' sequence numbers.
+SUBSCRIPTION_DEPTH = 1000
 
 
 class RecordError(ValueError):
@@ -39,6 +42,16 @@ class RecordSummary:
     types: dict[str, str]
     skipped: dict[str, str] = field(default_factory=dict)
     seconds: float = 0.0
+    lost: dict[str, int] = field(default_factory=dict)     # topic -> messages that never came
+
+    def lost_line(self) -> str:
+        """'' or '; LOST 3 messages (/joint_states 3): ...' for the summary line."""
+        if not self.lost:
+            return ""
+        n = sum(self.lost.values())
+        return (f"; LOST {n} message{'s' * (n != 1)} the publishers sent ("
+                + ", ".join(f"{t} {k}" for t, k in sorted(self.lost.items()))
+                + "): the recorder fell behind")
 
     @property
     def message_count(self) -> int:
@@ -63,6 +76,7 @@ class Recorder:
         self.subscriptions: dict[str, object] = {}
         self.types: dict[str, str] = {}
         self.skipped: dict[str, str] = {}
+        self.gaps = SequenceGaps()
         self.error: str | None = None
         self._warned: dict[str, set[str]] = {}
         from rclpy.clock import Clock, ClockType
@@ -141,7 +155,12 @@ class Recorder:
         self.types[topic] = type_name
         self.log(f"recording {topic} [{type_name}] ({describe(offers)})")
 
+    @property
+    def lost(self) -> dict[str, int]:
+        return self.gaps.lost
+
     def _on_message(self, topic: str, data: bytes, info: dict) -> None:
+        self.gaps.see(topic, info.get("publisher_gid"), info.get("publication_sequence_number"))
         stamp = 0 if self.use_sim_time else info.get("received_timestamp", 0)
         if not stamp:
             stamp = self.node.get_clock().now().nanoseconds
@@ -155,6 +174,26 @@ class Recorder:
             self.node.destroy_timer(timer)
         self.subscriptions.clear()
         self.writer.close()
+
+
+class SequenceGaps:
+    """Messages lost on the way to a subscriber, per topic. Each publisher numbers what it
+    sends 1, 2, 3... (rmw's publication_sequence_number): a jump from one publisher is that
+    many messages that never came. A middleware without the numbers reports none."""
+
+    def __init__(self) -> None:
+        self.lost: dict[str, int] = {}
+        self._last: dict[tuple, int] = {}       # (topic, publisher gid) -> last number seen
+
+    def see(self, topic: str, gid, seq) -> None:
+        if not seq or gid is None:
+            return
+        key = (topic, bytes(gid.get("data", b"")) if isinstance(gid, dict) else bytes(gid))
+        last = self._last.get(key)
+        if last is not None and seq > last + 1:
+            self.lost[topic] = self.lost.get(topic, 0) + seq - last - 1
+        if last is None or seq > last:
+            self._last[key] = seq
 
 
 def _absolute(topic: str) -> str:
@@ -226,7 +265,7 @@ def record(path: str | Path, topics: Sequence[str] | None = None, storage: str =
             node.destroy_node()
         rclpy.try_shutdown(context=context)
     summary = RecordSummary(Path(path), storage, dict(writer.counts), dict(recorder.types),
-                            dict(recorder.skipped), time.monotonic() - started)
+                            dict(recorder.skipped), time.monotonic() - started, dict(recorder.lost))
     if recorder.error:
         raise RecordError(recorder.error)
     return summary

@@ -353,16 +353,18 @@ def _start_recording(path: str, storage: str, node, rd):
 
 
 def _finish_recording(recording, failures: list[str]) -> dict | None:
-    """Finish the bag; what it holds (path, messages, per-topic counts, a line to print)."""
+    """Finish the bag; what it holds (path, messages, per-topic counts, messages lost on the
+    way to the recorder, a line to print). A loss is shown, not a failure: the graph ran."""
     try:
         s = recording.finish()
     except (ValueError, RuntimeError) as exc:
         failures.append(f"the recording {recording.path} failed: {exc}")
         return None
     empty = [t for t in RECORD_TOPICS if not s.counts.get(t)]
-    return {"path": str(s.path), "messages": s.message_count, "topics": dict(s.counts),
+    return {"path": str(s.path), "messages": s.message_count, "topics": dict(s.counts), "lost": dict(s.lost),
             "line": f"recorded {s.message_count} messages on {len(s.counts)} topics to {s.path} "
-                    f"(finished; `mns bag info {s.path}`)" + (f"; nothing on {', '.join(empty)}" if empty else "")}
+                    f"(finished; `mns bag info {s.path}`)" + (f"; nothing on {', '.join(empty)}" if empty else "")
+                    + s.lost_line()}
 
 
 def _one_grasp(client, live, actor, g, p, placement, label, timeout, failures, attempts: int = 2):

@@ -66,5 +66,5 @@ def run(args: argparse.Namespace) -> int:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     print(f"wrote {summary.message_count} messages on {len(summary.counts)} topics to {output} "
-          f"in {summary.seconds:.1f} s", flush=True)
+          f"in {summary.seconds:.1f} s{summary.lost_line()}", flush=True)
     return 0

@@ -68,7 +68,8 @@ class GraphClient:
         from mns_msgs.srv import RequestGrasp
         from sensor_msgs.msg import JointState
 
-        from .qos import EVENTS, STREAM
+        from .qos import EVENTS, STREAM, watcher
+        events, stream = watcher(EVENTS), watcher(STREAM)      # the graph's profiles, deeper
         import rclpy
 
         self.node = node
@@ -81,13 +82,13 @@ class GraphClient:
         self.first_mirror_wall: float | None = None
         self.on_message: Callable[[str, object], None] | None = None
         sub = self._subscribe
-        sub(GraspEvent, "/mns/grasp_event", self._on_event, EVENTS)
-        sub(Keypoints, "/stsp/input", self._on_input, STREAM)
-        sub(Recognition, "/mns/recognition", self._on_recognition, EVENTS)
+        sub(GraspEvent, "/mns/grasp_event", self._on_event, events)
+        sub(Keypoints, "/stsp/input", self._on_input, stream)
+        sub(Recognition, "/mns/recognition", self._on_recognition, events)
         for topic, key in STREAM_TOPICS.items():
-            sub(SparseCode, "/" + topic, lambda m, k=key: self._on_code(k, m), STREAM)
-        sub(JointState, "/joint_states", lambda m: self._on_joints(0, m), STREAM)
-        sub(JointState, "/demonstrator/joint_states", lambda m: self._on_joints(1, m), STREAM)
+            sub(SparseCode, "/" + topic, lambda m, k=key: self._on_code(k, m), stream)
+        sub(JointState, "/joint_states", lambda m: self._on_joints(0, m), stream)
+        sub(JointState, "/demonstrator/joint_states", lambda m: self._on_joints(1, m), stream)
         self.motor_client = node.create_client(RequestGrasp, motor_service)
         self._RequestGrasp = RequestGrasp
         self.abandoned: dict[int, str] = {}       # seq -> why cacla_motor gave it up

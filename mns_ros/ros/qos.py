@@ -17,3 +17,12 @@ IMAGES = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
                     reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
 STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def watcher(profile: QoSProfile, depth: int = 1000) -> QoSProfile:
+    """``profile`` with a deeper queue, for subscribers that watch the whole graph (the
+    graph client of ``mns demo`` and the tests): a reliable keep-last reader drops its
+    oldest message when its queue is full, and such a process can be starved of CPU for a
+    moment while the graph bursts (a late START releases a whole sequence at once)."""
+    return QoSProfile(history=profile.history, depth=depth, reliability=profile.reliability,
+                      durability=profile.durability)
