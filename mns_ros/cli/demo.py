@@ -371,36 +371,28 @@ def _one_grasp(client, live, actor, g, p, placement, label, timeout, failures, a
     """One grasp, asked again (once by default) if cacla_motor abandons it: the reasons it
     can (the simulator's service not found or not answering in time, no object pose) are
     passing ones, and a demo should not lose a grasp to them. Each abandonment is shown."""
-    for attempt in range(attempts):
-        row = _attempt(client, live, actor, g, p, placement, label, timeout, failures,
-                       last=attempt == attempts - 1)
-        if row != "again":
-            return row
-    return None
-
-
-def _attempt(client, live, actor, g, p, placement, label, timeout, failures, last: bool):
     who = "robot" if actor == 0 else "other"
     head = f"  {who:<5} {GRASP_NAMES[g]:<9} {p:>3} deg  {label:<13}"
-    try:
-        seq = client.request(g, actor, p, placement, timeout=30)
-    except RuntimeError as exc:
-        if not client.node.context.ok():        # Ctrl-C or SIGTERM shut rclpy down meanwhile
-            raise KeyboardInterrupt from None
-        failures.append(f"{who} {GRASP_NAMES[g]} at {p} deg: {exc}")
-        print(f"{head}  not performed: {exc}", flush=True)
-        return None
-    live.begin(seq, head)
-    s = client.wait_done(seq, timeout, need=("stsp", "mirror", "stsa") + (("f5",) if actor == 0 else ()),
-                         recognitions=("mirror", "stsa"))
-    if live.tty and live.last:
-        sys.stdout.write("\r" + " " * len(live.last) + "\r")
-    live.last = ""
+    for attempt in range(attempts):
+        try:
+            seq = client.request(g, actor, p, placement, timeout=30)
+        except RuntimeError as exc:
+            if not client.node.context.ok():        # Ctrl-C or SIGTERM shut rclpy down meanwhile
+                raise KeyboardInterrupt from None
+            failures.append(f"{who} {GRASP_NAMES[g]} at {p} deg: {exc}")
+            print(f"{head}  not performed: {exc}", flush=True)
+            return None
+        live.begin(seq, head)
+        s = client.wait_done(seq, timeout, need=("stsp", "mirror", "stsa") + (("f5",) if actor == 0 else ()),
+                             recognitions=("mirror", "stsa"))
+        if live.tty and live.last:
+            sys.stdout.write("\r" + " " * len(live.last) + "\r")
+        live.last = ""
+        if s is not None or seq not in client.abandoned or attempt == attempts - 1:
+            break
+        print(f"{head}  abandoned by cacla_motor ({client.abandoned[seq]}); asking again", flush=True)
     if s is None:
         got = client.sequences.get(seq)
-        if seq in client.abandoned and not last:
-            print(f"{head}  abandoned by cacla_motor ({client.abandoned[seq]}); asking again", flush=True)
-            return "again"
         if seq in client.abandoned:
             what = f"cacla_motor abandoned it: {client.abandoned[seq]}"
         else:

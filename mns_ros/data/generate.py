@@ -6,10 +6,10 @@ the trained executive policy in full physics. Recorded per control step: the 16 
 joint angles (the motor sequence) and the 20 keypoints. The visual sequences are made as
 the thesis made them: the self-observed 3-D trajectory (0 deg) is turned about the
 vertical axis through the workspace by 90, 180 and 270 deg and each is projected onto the
-right eye (mns_ros.sim.camera). Motor values are rescaled per DoF over the joint ranges,
-(``to_unit``, clipped, as the live nodes rescale them)
-retina values per value over one range fitted to all perspectives of the whole dataset
-(``retina_range``, kept in the file for live use).
+right eye (mns_ros.sim.camera). Both are mapped to [-1, 1] by ``to_unit`` (clipped, as the
+live nodes map them): motor values per DoF over the joint ranges, retina values per value
+over one range fitted to all perspectives of the whole dataset (``retina_range``, kept in
+the file for live use).
 
 Every attempt is kept with its success label (lifted >= 5 cm and held >= 1 s).
 """

@@ -9,8 +9,9 @@ once with its sequence id. Then, one control step per joint state of the acting 
    stands; sent again after ``service_retry`` s without an answer) and left to settle for
    ``settle_steps`` steps;
 3. the policy begins on the object as the arm sees it (``arm/object_pose``, in the
-   actor's own frame; the first pose stamped after the placement) and the measured posture s_0; each state s_k gives the next targets
-   on ``arm/command`` (``demonstrator/arm/command``) until the policy is done;
+   actor's own frame; the first pose stamped after the placement) and the measured
+   posture s_0; each state s_k gives the next targets on ``arm/command``
+   (``demonstrator/arm/command``) until the policy is done;
    ``mns/grasp_event`` START is stamped with s_1, END with the last state s_n and
    ``steps`` = n: the sequence is the states s_1..s_n, exactly the rows the dataset
    records (mns_ros.motor.episode.run_grasp);

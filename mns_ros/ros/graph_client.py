@@ -11,6 +11,8 @@ from typing import Callable
 
 import numpy as np
 
+from .abandoned import parse_abandoned
+
 STREAM_TOPICS = {             # topic -> key in Sequence.codes
     "f5/code": "f5", "stsp/code": "stsp", "f5/mirror": "mirror", "stsp/expected": "expected",
     "stsa/code": "stsa",
@@ -66,6 +68,7 @@ class GraphClient:
                  motor_service: str = "/cacla_motor/request_grasp"):
         from mns_msgs.msg import GraspEvent, Keypoints, Recognition, SparseCode
         from mns_msgs.srv import RequestGrasp
+        from rcl_interfaces.msg import Log
         from sensor_msgs.msg import JointState
 
         from .qos import EVENTS, STREAM, watcher
@@ -92,7 +95,6 @@ class GraphClient:
         self.motor_client = node.create_client(RequestGrasp, motor_service)
         self._RequestGrasp = RequestGrasp
         self.abandoned: dict[int, str] = {}       # seq -> why cacla_motor gave it up
-        from rcl_interfaces.msg import Log
         self._rosout = node.create_subscription(Log, "/rosout", self._on_log, 100)
 
     def _subscribe(self, msg_type, topic: str, callback, qos) -> None:
@@ -176,7 +178,6 @@ class GraphClient:
     def _on_log(self, msg) -> None:
         """cacla_motor logs a grasp it gives up as a warning (its ABANDONED format): the
         sequence then has no events, so a waiter learns why instead of timing out."""
-        from .abandoned import parse_abandoned
         if msg.name.rsplit(".", 1)[-1] == "cacla_motor":
             found = parse_abandoned(msg.msg)
             if found is not None:
