@@ -7,6 +7,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -129,24 +130,26 @@ def test_arm_sim_clock_follows_the_steps_and_its_services(processes, ros_node):
     clients = {n: ros_node.create_client(t, f"/arm_sim/{n}") for n, t in
                (("step", StepSim), ("reset", Trigger), ("pause", SetBool), ("place_object", PlaceObject))}
 
+    def spin_until(condition, what: str, timeout: float = 60.0) -> None:
+        # by the clock, not by a count of spins: spin_once returns after any one callback
+        deadline = time.monotonic() + timeout
+        while not condition():
+            assert time.monotonic() < deadline, what
+            spin()
+
     def call(name, request):
-        import time
-        deadline = time.monotonic() + 60
-        while not clients[name].service_is_ready():
-            assert time.monotonic() < deadline, f"no /arm_sim/{name}"
-            spin()
+        spin_until(clients[name].service_is_ready, f"no /arm_sim/{name}")
         future = clients[name].call_async(request)
-        while not future.done():
-            spin()
+        spin_until(future.done, f"/arm_sim/{name} did not answer")
         return future.result()
 
     res = call("step", StepSim.Request(steps=5))
     assert res.success and res.sim_time.nanosec == 400_000_000
-    for _ in range(50):
-        spin()
+    spin_until(lambda: len(clock) >= 5 and len(joints) >= 5, "no /clock and /joint_states of the 5 steps")
     assert clock[-5:] == [80_000_000 * k for k in range(1, 6)]          # one message per control step
     n = len(clock)
-    for _ in range(20):                                                # paused: time stands still
+    settle = time.monotonic() + 0.5                                    # paused: time stands still
+    while time.monotonic() < settle:
         spin()
     assert len(clock) == n
     assert set(joints[-1].name) >= {"shoulder_pitch", "elbow", "pinky"} and len(joints[-1].position) == 16
@@ -159,9 +162,7 @@ def test_arm_sim_clock_follows_the_steps_and_its_services(processes, ros_node):
     assert not call("step", StepSim.Request(steps=1)).success                # running: pause first
     assert call("reset", Trigger.Request()).success
     assert call("pause", SetBool.Request(data=True)).success
-    for _ in range(50):
-        spin()
-    assert 0 in clock[n:]                                              # reset: back to zero
+    spin_until(lambda: 0 in clock[n:], "no /clock of zero after ~/reset")   # reset: back to zero
 
 
 def arm_and_motor(graph_run, processes, ros_node, *motor_params: str):
@@ -177,14 +178,17 @@ def arm_and_motor(graph_run, processes, ros_node, *motor_params: str):
 
 
 def request_when_ready(client, grasp: int) -> int:
-    """A grasp by the robot, asked until the motor node has the arm's joint states."""
-    for _ in range(200):
+    """A grasp by the robot, asked until the motor node has the arm's joint states. Bounded
+    by the clock, not by a count of tries: a try is a few ms when refused, and the motor
+    node's /joint_states subscription can take seconds to match on a loaded machine."""
+    deadline = time.monotonic() + 60
+    while True:
         try:
             return client.request(grasp, 0, timeout=30)
         except RuntimeError as exc:
             assert "no joint states" in str(exc), exc
-            client.spin_once(0.05)
-    raise AssertionError("cacla_motor never took the request")
+            assert time.monotonic() < deadline, f"cacla_motor still refuses after 60 s: {exc}"
+            client.poll(lambda: False, 0.1)
 
 
 def test_a_grasp_the_motor_node_gives_up_is_reported_with_its_reason(graph_run, processes, ros_node):
