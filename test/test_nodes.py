@@ -177,18 +177,19 @@ def arm_and_motor(graph_run, processes, ros_node, *motor_params: str):
     return client
 
 
-def request_when_ready(client, grasp: int) -> int:
-    """A grasp by the robot, asked until the motor node has the arm's joint states. Bounded
-    by the clock, not by a count of tries: a try is a few ms when refused, and the motor
-    node's /joint_states subscription can take seconds to match on a loaded machine."""
-    deadline = time.monotonic() + 60
-    while True:
-        try:
-            return client.request(grasp, 0, timeout=30)
-        except RuntimeError as exc:
-            assert "no joint states" in str(exc), exc
-            assert time.monotonic() < deadline, f"cacla_motor still refuses after 60 s: {exc}"
-            client.poll(lambda: False, 0.1)
+def test_without_the_simulator_a_grasp_request_is_refused_naming_it(graph_run, processes, ros_node):
+    """A motor node with no joint states refuses (asked again until the timeout, as a motor
+    node just started would soon have them) and says where it expected them."""
+    from mns_ros.ros.graph_client import GraphClient
+
+    processes(*node_argv("cacla_motor", f"run_dir:={graph_run.path}"))
+    client = GraphClient(ros_node, graph_run.encoding().joint_names,
+                         spin_once=lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t))
+    assert client.wait_for_motor(60)
+    with pytest.raises(RuntimeError) as refused:
+        client.request(0, 0, timeout=1.0)
+    assert str(refused.value) == ("cacla_motor refused the grasp: no joint states of the robot yet on "
+                                  "joint_states (is arm_sim running?)")
 
 
 def test_a_grasp_the_motor_node_gives_up_is_reported_with_its_reason(graph_run, processes, ros_node):
@@ -196,8 +197,7 @@ def test_a_grasp_the_motor_node_gives_up_is_reported_with_its_reason(graph_run, 
     GraphClient (as mns demo) hears why on /rosout instead of waiting for a RESULT."""
     client = arm_and_motor(graph_run, processes, ros_node,
                            "place_object_service:=/nowhere/place_object", "service_timeout:=0.5")
-    # the motor node takes requests once it has the arm's joint states
-    seq = request_when_ready(client, 0)
+    seq = client.request(0, 0, timeout=60)       # asked again until cacla_motor has joint states
     assert client.wait_done(seq, 60) is None
     assert client.abandoned.get(seq) == "no /nowhere/place_object service (is arm_sim running?)", client.abandoned
     assert seq not in client.sequences or client.sequences[seq].start is None     # no START went out
@@ -228,7 +228,7 @@ def test_an_unanswered_placement_is_asked_again(graph_run, processes, ros_node):
     ros_node.create_service(PlaceObject, "/test/place_object", place, callback_group=ReentrantCallbackGroup())
     client = arm_and_motor(graph_run, processes, ros_node, "place_object_service:=/test/place_object",
                            "service_retry:=0.5", "service_timeout:=3.0")
-    seq = request_when_ready(client, 2)
+    seq = client.request(2, 0, timeout=60)
     assert client.wait_done(seq, 60) is None
     assert len(requests) >= 2 and all(r.grasp == 2 for r in requests)
     assert requests[0].position.x == requests[1].position.x and list(requests[0].size) == list(requests[1].size)

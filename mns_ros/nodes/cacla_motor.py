@@ -31,7 +31,7 @@ from mns_msgs.srv import PlaceObject, RequestGrasp
 from sensor_msgs.msg import JointState
 
 from ..data.dataset import GRASPS, PERSPECTIVES
-from ..ros.abandoned import ABANDONED
+from ..ros.motor_reports import ABANDONED, NOT_READY
 from ..ros.qos import EVENTS, STREAM
 from ._common import resolve_run_dir, time_msg
 from .base import MnsNode, Param, StartupError, run
@@ -164,8 +164,9 @@ class CaclaMotorNode(MnsNode):
             return f"perspective {req.perspective}: expected one of {', '.join(map(str, PERSPECTIVES))}", None
         actor = ACTORS[req.actor]
         if self.latest_q[actor] is None:
-            return (f"no joint states of the {'robot' if actor == 'self' else 'demonstrator'} yet on "
-                    f"{PREFIX[actor]}joint_states (is arm_sim running{' with demonstrator:=true' if actor == 'other' else ''}?)"), None
+            return NOT_READY.format(who="robot" if actor == "self" else "demonstrator",
+                                    topic=f"{PREFIX[actor]}joint_states",
+                                    hint=" with demonstrator:=true" if actor == "other" else ""), None
         grasp = GRASPS[req.grasp]
         if len(req.size) == 0:
             return None, tasks.sample_placement(grasp, self.rng)

@@ -11,7 +11,9 @@ from typing import Callable
 
 import numpy as np
 
-from .abandoned import parse_abandoned
+from .motor_reports import is_not_ready, parse_abandoned
+
+NOT_READY_RETRY_S = 0.1       # between requests a just-started motor node refused
 
 STREAM_TOPICS = {             # topic -> key in Sequence.codes
     "f5/code": "f5", "stsp/code": "stsp", "f5/mirror": "mirror", "stsp/expected": "expected",
@@ -217,22 +219,28 @@ class GraphClient:
 
     def request(self, grasp: int, actor: int, perspective: int = 0, placement=None,
                 timeout: float = 10.0) -> int:
-        """Ask for one grasp; returns its sequence id. RuntimeError if refused or unanswered.
-        ``placement``: (x, y, size tuple, yaw) in the actor's frame, or None for random."""
+        """Ask for one grasp; returns its sequence id. RuntimeError if refused or unanswered
+        within ``timeout``. A motor node that has no joint states of the actor yet (just
+        started) is asked again until then. ``placement``: (x, y, size tuple, yaw) in the
+        actor's frame, or None for random."""
+        deadline = time.monotonic() + timeout
         req = self._RequestGrasp.Request(grasp=int(grasp), actor=int(actor), perspective=int(perspective))
         if placement is not None:
             x, y, size, yaw = placement
             req.position.x, req.position.y, req.yaw = float(x), float(y), float(yaw)
             req.size = [float(v) for v in size]
-        if not self.wait_for_motor(timeout):
-            raise RuntimeError("no /cacla_motor/request_grasp service (is cacla_motor running?)")
-        future = self.motor_client.call_async(req)
-        if not self.poll(future.done, timeout):
-            raise RuntimeError("cacla_motor did not answer the grasp request")
-        res = future.result()
-        if not res.accepted:
-            raise RuntimeError(f"cacla_motor refused the grasp: {res.message}")
-        return int(res.sequence_id)
+        while True:
+            if not self.wait_for_motor(deadline - time.monotonic()):
+                raise RuntimeError("no /cacla_motor/request_grasp service (is cacla_motor running?)")
+            future = self.motor_client.call_async(req)
+            if not self.poll(future.done, deadline - time.monotonic()):
+                raise RuntimeError("cacla_motor did not answer the grasp request")
+            res = future.result()
+            if res.accepted:
+                return int(res.sequence_id)
+            if not is_not_ready(res.message) or time.monotonic() + NOT_READY_RETRY_S >= deadline:
+                raise RuntimeError(f"cacla_motor refused the grasp: {res.message}")
+            self.poll(lambda: False, NOT_READY_RETRY_S)
 
     def wait_done(self, seq: int, timeout: float, need: tuple[str, ...] = ("mirror",),
                   recognitions: tuple[str, ...] = ()) -> Sequence | None:
