@@ -165,14 +165,19 @@ def test_arm_sim_clock_follows_the_steps_and_its_services(processes, ros_node):
     spin_until(lambda: 0 in clock[n:], "no /clock of zero after ~/reset")   # reset: back to zero
 
 
-def arm_and_motor(graph_run, processes, ros_node, *motor_params: str):
-    """arm_sim at 4x real time and cacla_motor with ``motor_params``; a GraphClient on them."""
+def graph_client(graph_run, ros_node):
+    """A GraphClient on the test's node, spun by the test's executor."""
     from mns_ros.ros.graph_client import GraphClient
 
+    return GraphClient(ros_node, graph_run.encoding().joint_names,
+                       spin_once=lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t))
+
+
+def arm_and_motor(graph_run, processes, ros_node, *motor_params: str):
+    """arm_sim at 4x real time and cacla_motor with ``motor_params``; a GraphClient on them."""
     processes(*node_argv("arm_sim", "real_time_factor:=4.0"))
     processes(*node_argv("cacla_motor", f"run_dir:={graph_run.path}", "home_steps:=2", *motor_params))
-    spin = lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t)     # noqa: E731
-    client = GraphClient(ros_node, graph_run.encoding().joint_names, spin_once=spin)
+    client = graph_client(graph_run, ros_node)
     assert not client.wait_connected(60, topics=["/mns/grasp_event", "/joint_states"])
     return client
 
@@ -180,11 +185,8 @@ def arm_and_motor(graph_run, processes, ros_node, *motor_params: str):
 def test_without_the_simulator_a_grasp_request_is_refused_naming_it(graph_run, processes, ros_node):
     """A motor node with no joint states refuses (asked again until the timeout, as a motor
     node just started would soon have them) and says where it expected them."""
-    from mns_ros.ros.graph_client import GraphClient
-
     processes(*node_argv("cacla_motor", f"run_dir:={graph_run.path}"))
-    client = GraphClient(ros_node, graph_run.encoding().joint_names,
-                         spin_once=lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t))
+    client = graph_client(graph_run, ros_node)
     assert client.wait_for_motor(60)
     with pytest.raises(RuntimeError) as refused:
         client.request(0, 0, timeout=1.0)
