@@ -7,6 +7,7 @@ again and the graph carries on; SIGTERM stops every node.
 One graph serves the whole module (tests run in file order; the last one stops it)."""
 from __future__ import annotations
 
+import copy
 import os
 import re
 import signal
@@ -287,6 +288,7 @@ def _header(stamp):
 
 def test_bal_pf_killed_mid_grasp_is_started_again_and_the_graph_carries_on(graph, client, graph_run):
     before = graph.pids()
+    assert not client.wait_matched(list(before), 30)
     seq = client.request(POWER, OTHER, 180, timeout=30)
 
     def mirror_codes() -> int:
@@ -294,15 +296,17 @@ def test_bal_pf_killed_mid_grasp_is_started_again_and_the_graph_carries_on(graph
         return len(s.codes["mirror"]) if s is not None else 0
 
     assert client.poll(lambda: mirror_codes() >= 2, GRASP_TIMEOUT), "no mirror activity before the kill"
+    matched = copy.deepcopy(client.diagnostics)
+    assert {"subscribers_total/stsp/code", "subscribers_total/f5/code"} <= set(matched["stsp"]) | set(matched["f5"])
+    assert "publishers_total/f5/mirror" in matched["stsa"]
     os.kill(before["bal_pf"], signal.SIGKILL)
     m = graph.wait_line(r"node bal_pf exited with status -9; started again: pid (\d+)", 30)
     assert m, graph.lines
-    assert client.poll(lambda: not client.unmatched(["/f5/mirror"]), 60), "bal_pf did not come back"
-    # ... and hears STSp again (its /diagnostics counts the publishers matched to its inputs)
-    seen = diagnostics(client.node, {}, 30,
-                       until=lambda d: d.get("bal_pf", {}).get("publishers/stsp/code", "0") != "0"
-                       and d["bal_pf"].get("pid") == m[1])
-    assert seen["bal_pf"]["pid"] == m[1], "the new bal_pf does not hear /stsp/code"
+    # ... and is matched as the old one was, both ways: it hears STSp and F5, and STSa and
+    # this client hear it (the nodes' /diagnostics count their matches)
+    missing = client.wait_rejoined("bal_pf", matched, 60)
+    assert not missing, f"bal_pf did not rejoin the graph: {missing}"
+    assert client.diagnostics["bal_pf"]["pid"] == m[1]
     # the interrupted grasp runs to its end without bal_pf; the next one is seen in full
     assert client.wait_done(seq, GRASP_TIMEOUT, need=("stsp",)) is not None
     s = grasp(client, graph, SIDE, OTHER, 0, need=("mirror", "stsa"), recognitions=("mirror", "stsa"))

@@ -214,7 +214,7 @@ def test_replaying_the_visual_input_reproduces_the_mirror_codes_and_recognitions
         log = open(tmp_path / "play.log", "w")
         player = processes(MNS, "play", str(bag), "--topics", *played, "/clock", "--rate", rate,
                            "--wait-for-subscribers", stdout=log, stderr=subprocess.STDOUT)
-        missing = client.wait_inputs_matched(nodes, 60)
+        missing = client.wait_matched(nodes, 60)
         assert not missing, (missing, (tmp_path / "play.log").read_text())
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
@@ -300,7 +300,7 @@ def test_a_bag_trained_run_drives_the_graph(bag_run, ros_node, tmp_path):
         client = GraphClient(ros_node, run.encoding().joint_names, spin_once=spin)
         assert not client.wait_connected(30, topics=["/mns/grasp_event", "/stsp/input", "/f5/mirror",
                                                      "/f5/code", "/mns/recognition", "/joint_states"])
-        assert not client.wait_inputs_matched([n for n in up.pids()], 30)
+        assert not client.wait_matched([n for n in up.pids()], 30)
         seq = client.request(1, OTHER, 180, timeout=30)               # a side grasp seen from 180 deg
         s = client.wait_done(seq, 90, need=("mirror", "stsa"), recognitions=("mirror", "stsa"))
         assert s is not None, node_logs(up)

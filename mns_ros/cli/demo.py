@@ -263,9 +263,9 @@ def run(args: argparse.Namespace) -> int:
             missing = client.wait_connected(60)
             if missing:
                 raise CliError(f"the graph's topics did not connect within 60 s: {', '.join(missing)}", code=1)
-            missing = client.wait_inputs_matched([s.name for s in GRAPH], 60)   # no START missed
+            missing = client.wait_matched([s.name for s in GRAPH], 60)   # no START or code missed
             if missing:
-                raise CliError(f"the graph's nodes did not hear all their inputs within 60 s: "
+                raise CliError(f"the graph's nodes did not all match each other within 60 s: "
                                f"{', '.join(missing)}", code=1)
             print(f"graph up after {time.monotonic() - t_start:.1f} s: {len(graph.children)} nodes; "
                   f"{len(grasps)} grasps at {args.rate:g}x real time", flush=True)

@@ -14,6 +14,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from ..ros.spin import spin_until_stopped
@@ -21,6 +22,8 @@ from .convert import BadMessage
 
 WARN_PERIOD_S = 10.0        # at most one warning per cause in this period
 DIAGNOSTICS_PERIOD_S = 1.0
+# topics every node has, which say nothing about the graph
+_PLUMBING = ("/parameter_events", "/rosout", "/diagnostics")
 
 
 @dataclass(frozen=True)
@@ -97,12 +100,48 @@ class MnsNode(Node):
     PARAMS: Sequence[Param] = ()
 
     def __init__(self, name: str, **kwargs: Any):
+        self._matched_total: dict[str, int] = {}    # set before Node makes its publishers
         super().__init__(name, **kwargs)
         self.p = self._declare(self.PARAMS)
         self.drop = BadInput(self.get_logger())
         self.stats: dict[str, int] = {}
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
+
+    # Every match and unmatch of a publisher or subscription is counted, and /diagnostics
+    # goes out at once so that its counts are current (see ros/matching.py for their use).
+    def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
+        if topic in _PLUMBING or kwargs.get("event_callbacks") is not None:
+            return super().create_publisher(msg_type, topic, qos_profile, **kwargs)
+        on_matched, bind = self._match_counter("subscribers")
+        return bind(super().create_publisher(msg_type, topic, qos_profile, **kwargs,
+                                             event_callbacks=PublisherEventCallbacks(matched=on_matched)))
+
+    def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
+        if topic in _PLUMBING or kwargs.get("event_callbacks") is not None:
+            return super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs)
+        on_matched, bind = self._match_counter("publishers")
+        return bind(super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs,
+                                                event_callbacks=SubscriptionEventCallbacks(matched=on_matched)))
+
+    def _match_counter(self, side: str):
+        """A matched-event callback keeping ``<side>_total/<topic>`` (every endpoint the
+        entity has matched since the node started, gone ones included: DDS keeps a dead
+        process's endpoints matched until their lease runs out, ~20 s, so only this total
+        shows that a node started again has been matched), and a function that tells it
+        the entity once created (its topic name is resolved then)."""
+        entity = []
+
+        def on_matched(info) -> None:
+            if entity:
+                self._matched_total[f"{side}_total{entity[0].topic_name}"] = info.total_count
+                if hasattr(self, "_diagnostics"):
+                    self._publish_diagnostics()
+
+        def bind(e):
+            entity.append(e)
+            return e
+        return on_matched, bind
 
     def _declare(self, params: Sequence[Param]) -> SimpleNamespace:
         values = {}
@@ -152,9 +191,14 @@ class MnsNode(Node):
         values["dropped/total"] = str(dropped)
         values["pid"] = str(os.getpid())
         values.update({k: str(v) for k, v in sorted(self.stats.items())})
-        # publishers matched to each input: a node started again shows when it hears its inputs
+        # publishers matched to each input and subscribers matched to each output: a node
+        # started again shows when it hears its inputs and when its outputs are heard (DDS
+        # matches the two directions separately, so both are needed)
         values.update({f"publishers{sub.topic_name}": str(sub.get_publisher_count())
-                       for sub in self.subscriptions if sub.topic_name != "/parameter_events"})
+                       for sub in self.subscriptions if sub.topic_name not in _PLUMBING})
+        values.update({f"subscribers{pub.topic_name}": str(pub.get_subscription_count())
+                       for pub in self.publishers if pub.topic_name not in _PLUMBING})
+        values.update({k: str(v) for k, v in sorted(self._matched_total.items())})
         values.update(self.diagnostic_values())
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])

@@ -11,6 +11,7 @@ from typing import Callable
 
 import numpy as np
 
+from .matching import not_rejoined, unmatched
 from .motor_reports import is_not_ready, parse_abandoned
 
 NOT_READY_RETRY_S = 0.1       # between requests a just-started motor node refused
@@ -70,6 +71,7 @@ class GraphClient:
                  motor_service: str = "/cacla_motor/request_grasp"):
         from mns_msgs.msg import GraspEvent, Keypoints, Recognition, SparseCode
         from mns_msgs.srv import RequestGrasp
+        from diagnostic_msgs.msg import DiagnosticArray
         from rcl_interfaces.msg import Log
         from sensor_msgs.msg import JointState
 
@@ -98,6 +100,8 @@ class GraphClient:
         self._RequestGrasp = RequestGrasp
         self.abandoned: dict[int, str] = {}       # seq -> why cacla_motor gave it up
         self._rosout = node.create_subscription(Log, "/rosout", self._on_log, 100)
+        self.diagnostics: dict[str, dict[str, str]] = {}      # node -> its latest values
+        self._diag_sub = node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
 
     def _subscribe(self, msg_type, topic: str, callback, qos) -> None:
         self.subscriptions[topic] = self.node.create_subscription(msg_type, topic, callback, qos)
@@ -113,36 +117,25 @@ class GraphClient:
         self.poll(lambda: not self.unmatched(topics) and self.motor_client.service_is_ready(), timeout)
         return self.unmatched(topics) + ([] if self.motor_client.service_is_ready() else ["request_grasp service"])
 
-    def wait_inputs_matched(self, nodes, timeout: float) -> list[str]:
-        """Poll the nodes' /diagnostics until each of ``nodes`` reports a publisher matched
-        to every one of its subscriptions (its ``publishers/<topic>`` values): then a grasp
-        event or input published from now on reaches every node that takes it. Returns
-        what is still missing ('stsp: /mns/grasp_event', 'stsa: no /diagnostics')."""
-        from diagnostic_msgs.msg import DiagnosticArray
+    def wait_matched(self, nodes, timeout: float) -> list[str]:
+        """Poll the nodes' /diagnostics until ``nodes`` are matched among themselves both
+        ways and every one's outputs also to this client's subscriptions (see
+        :func:`~mns_ros.ros.matching.unmatched`): then a grasp event or code published from
+        now on reaches every one of them. Returns what is still missing."""
+        mine = set(self.subscriptions)
+        self.poll(lambda: not unmatched(self.diagnostics, nodes, mine), timeout)
+        return unmatched(self.diagnostics, nodes, mine)
 
-        latest: dict[str, dict[str, str]] = {}
+    def wait_rejoined(self, node: str, before: dict, timeout: float) -> list[str]:
+        """Poll until ``node``, started again since the /diagnostics snapshot ``before``
+        (a copy of :attr:`diagnostics`), is matched as its old process was, by it and by
+        every node it talks to (see :func:`~mns_ros.ros.matching.not_rejoined`)."""
+        self.poll(lambda: not not_rejoined(before, self.diagnostics, node), timeout)
+        return not_rejoined(before, self.diagnostics, node)
 
-        def on(msg) -> None:
-            for st in msg.status:
-                latest[st.name.lstrip("/")] = {kv.key: kv.value for kv in st.values}
-
-        def missing() -> list[str]:
-            out = []
-            for n in nodes:
-                values = latest.get(n)
-                if values is None:
-                    out.append(f"{n}: no /diagnostics")
-                    continue
-                out += [f"{n}: {k[len('publishers'):]}" for k, v in values.items()
-                        if k.startswith("publishers/") and v.isdigit() and int(v) < 1]
-            return out
-
-        sub = self.node.create_subscription(DiagnosticArray, "/diagnostics", on, 50)   # 1 Hz per node
-        try:
-            self.poll(lambda: not missing(), timeout)
-            return missing()
-        finally:
-            self.node.destroy_subscription(sub)
+    def _on_diagnostics(self, msg) -> None:
+        for st in msg.status:
+            self.diagnostics[st.name.lstrip("/")] = {kv.key: kv.value for kv in st.values}
 
     # --- collection ----------------------------------------------------------------------
     def _seq(self, seq: int) -> Sequence:
