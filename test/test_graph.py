@@ -112,6 +112,8 @@ def client(ros_node, graph_run):
     missing = c.wait_connected(30, topics=["/mns/grasp_event", "/stsp/input", "/stsp/code", "/f5/mirror",
                                            "/stsa/code", "/mns/recognition", "/f5/code", "/joint_states"])
     assert not missing, f"not connected to the graph: {missing}"
+    missing = c.wait_matched([s.name for s in GRAPH], 30)      # both ways, so no START goes unheard
+    assert not missing, f"the graph is not matched both ways: {missing}"
     return c
 
 
@@ -288,7 +290,6 @@ def _header(stamp):
 
 def test_bal_pf_killed_mid_grasp_is_started_again_and_the_graph_carries_on(graph, client, graph_run):
     before = graph.pids()
-    assert not client.wait_matched(list(before), 30)
     seq = client.request(POWER, OTHER, 180, timeout=30)
 
     def mirror_codes() -> int:

@@ -179,6 +179,7 @@ def arm_and_motor(graph_run, processes, ros_node, *motor_params: str):
     processes(*node_argv("cacla_motor", f"run_dir:={graph_run.path}", "home_steps:=2", *motor_params))
     client = graph_client(graph_run, ros_node)
     assert not client.wait_connected(60, topics=["/mns/grasp_event", "/joint_states"])
+    assert not client.wait_matched(["arm_sim", "cacla_motor"], 60)
     return client
 
 
