@@ -191,9 +191,8 @@ class MnsNode(Node):
         values["dropped/total"] = str(dropped)
         values["pid"] = str(os.getpid())
         values.update({k: str(v) for k, v in sorted(self.stats.items())})
-        # publishers matched to each input and subscribers matched to each output: a node
-        # started again shows when it hears its inputs and when its outputs are heard (DDS
-        # matches the two directions separately, so both are needed)
+        # publishers matched to each input and subscribers matched to each output now, and
+        # the totals since start: ros/matching.py reads from them whether the graph is whole
         values.update({f"publishers{sub.topic_name}": str(sub.get_publisher_count())
                        for sub in self.subscriptions if sub.topic_name not in _PLUMBING})
         values.update({f"subscribers{pub.topic_name}": str(pub.get_subscription_count())
