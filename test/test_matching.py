@@ -31,6 +31,9 @@ def test_a_subscription_matched_only_on_the_subscribers_side_is_named():
 def test_the_callers_own_subscriptions_count_and_a_silent_node_is_named():
     missing = unmatched(graph(bal_out=1), ["stsp", "bal_pf", "stsa", "f5"], also_reading={"/f5/mirror"})
     assert missing == ["f5: no /diagnostics", "bal_pf: /f5/mirror has 1 of 2 subscribers"]
+    # a topic the caller reads twice (its client and its recorder) needs two more
+    missing = unmatched(graph(bal_out=2), ["stsp", "bal_pf", "stsa"], also_reading=["/f5/mirror"] * 2)
+    assert missing == ["bal_pf: /f5/mirror has 2 of 3 subscribers"]
 
 
 def test_an_input_with_no_publishing_node_needs_one_publisher_from_outside():

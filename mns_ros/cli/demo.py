@@ -271,6 +271,11 @@ def run(args: argparse.Namespace) -> int:
                   f"{len(grasps)} grasps at {args.rate:g}x real time", flush=True)
             if args.record:
                 recording = _start_recording(args.record, args.storage or "mcap", node, rd)
+                missing = client.wait_matched([s.name for s in GRAPH], 30, also_reading=RECORD_TOPICS)
+                if missing:       # the recorder hears the nodes; now they must know of it
+                    recording.finish()
+                    raise CliError(f"--record: the graph's nodes did not match the recorder within 30 s: "
+                                   f"{', '.join(missing)}", code=1)
             live = Live(client, mind, tty)
             client.on_message = live.on_message
             section = None

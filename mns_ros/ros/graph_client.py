@@ -117,12 +117,13 @@ class GraphClient:
         self.poll(lambda: not self.unmatched(topics) and self.motor_client.service_is_ready(), timeout)
         return self.unmatched(topics) + ([] if self.motor_client.service_is_ready() else ["request_grasp service"])
 
-    def wait_matched(self, nodes, timeout: float) -> list[str]:
+    def wait_matched(self, nodes, timeout: float, also_reading=()) -> list[str]:
         """Poll the nodes' /diagnostics until ``nodes`` are matched among themselves both
-        ways and every one's outputs also to this client's subscriptions (see
-        :func:`~mns_ros.ros.matching.unmatched`): then a grasp event or code published from
-        now on reaches every one of them. Returns what is still missing."""
-        mine = set(self.subscriptions)
+        ways and every one's outputs also to this client's subscriptions and to the
+        topics of ``also_reading`` (another subscriber of ours, e.g. a recorder; see
+        :func:`~mns_ros.ros.matching.unmatched`): then a grasp event or code published
+        from now on reaches every one of them. Returns what is still missing."""
+        mine = [*self.subscriptions, *also_reading]
         self.poll(lambda: not unmatched(self.diagnostics, nodes, mine), timeout)
         return unmatched(self.diagnostics, nodes, mine)
 

@@ -28,8 +28,8 @@ def _topics(values: dict[str, str], side: str) -> dict[str, int]:
 def unmatched(diagnostics: dict[str, dict[str, str]], nodes, also_reading=()) -> list[str]:
     """What is not yet matched among ``nodes``, both ways: each node's subscription to as
     many publishers as there are publishing nodes (at least one), and each node's
-    publisher to as many subscriptions as there are subscribing nodes, counting the
-    caller's own subscriptions ``also_reading`` too. Empty when every message published
+    publisher to as many subscriptions as there are subscribing nodes, plus one per time
+    its topic is listed in ``also_reading`` (the caller's subscriptions). Empty when every message published
     from now on reaches every one of them. Items read 'stsp: no /diagnostics',
     'bal_pf: /stsp/code has 0 of 1 publishers', 'stsp: /stsp/code has 1 of 3 subscribers'."""
     have = {n: diagnostics[n] for n in nodes if n in diagnostics}
@@ -42,7 +42,7 @@ def unmatched(diagnostics: dict[str, dict[str, str]], nodes, also_reading=()) ->
             if count < want:
                 out.append(f"{n}: {topic} has {count} of {want} publishers")
         for topic, count in writes[n].items():
-            want = sum(topic in r for m, r in reads.items() if m != n) + (topic in also_reading)
+            want = sum(topic in r for m, r in reads.items() if m != n) + list(also_reading).count(topic)
             if count < want:
                 out.append(f"{n}: {topic} has {count} of {want} subscribers")
     return out
