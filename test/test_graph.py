@@ -246,11 +246,9 @@ def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(graph, c
     publishers = {}
     for topic, (msg_type, _) in bad.items():
         publishers[topic] = ros_node.create_publisher(msg_type, topic, EVENTS if "event" in topic else STREAM)
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and not all(p.get_subscription_count() >= 1 for p in publishers.values()):
-        ros_node.executor_for_test.spin_once(timeout_sec=0.05)
+    missing = client.wait_heard(publishers, [s.name for s in GRAPH], 30)    # by every node that takes it
+    assert not missing, f"the bad messages would not reach every node: {missing}"
     for topic, (_, msgs) in bad.items():
-        assert publishers[topic].get_subscription_count() >= 1, topic
         for m in msgs:
             publishers[topic].publish(m)
 

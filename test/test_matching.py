@@ -1,7 +1,7 @@
 """Reading the graph's connectedness from /diagnostics counts (ros/matching.py): both
 directions are needed, and a node started again is recognised by the other nodes'
 cumulative counts while the old process's endpoints still count as matched."""
-from mns_ros.ros.matching import not_rejoined, unmatched
+from mns_ros.ros.matching import not_rejoined, unheard, unmatched
 
 
 def diag(pid, **counts):
@@ -61,3 +61,14 @@ def test_a_restarted_node_must_be_a_new_process_matched_as_the_old_one_was():
     assert not_rejoined(before, graph(bal_pid=9, bal_out=1, stsp_total=3, stsa_total=2), "bal_pf") == [
         "bal_pf: /f5/mirror has 1 of 2 subscribers"]
     assert not_rejoined({}, before, "bal_pf") == ["bal_pf: not in the snapshot taken before"]
+
+
+def test_our_publisher_is_heard_when_every_subscribing_node_has_matched_it_both_ways():
+    d = graph()          # bal_pf and stsa read /stsp/code, STSp publishes it
+    assert unheard(d, ["stsp", "bal_pf", "stsa"], {"/stsp/code": 2}) == [
+        "bal_pf: /stsp/code has 1 of 2 publishers", "stsa: /stsp/code has 1 of 2 publishers"]
+    d["bal_pf"]["publishers/stsp/code"] = d["stsa"]["publishers/stsp/code"] = "2"
+    assert unheard(d, ["stsp", "bal_pf", "stsa"], {"/stsp/code": 2}) == []
+    # our own subscription to the topic is one more subscriber our publisher must reach
+    assert unheard(d, ["stsp", "bal_pf", "stsa"], {"/stsp/code": 2}, local_readers=["/stsp/code"]) == [
+        "/stsp/code: our publisher has 2 of 3 subscribers"]

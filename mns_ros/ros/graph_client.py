@@ -11,7 +11,7 @@ from typing import Callable
 
 import numpy as np
 
-from .matching import not_rejoined, unmatched
+from .matching import not_rejoined, unheard, unmatched
 from .motor_reports import is_not_ready, parse_abandoned
 
 NOT_READY_RETRY_S = 0.1       # between requests a just-started motor node refused
@@ -126,6 +126,18 @@ class GraphClient:
         mine = [*self.subscriptions, *also_reading]
         self.poll(lambda: not unmatched(self.diagnostics, nodes, mine), timeout)
         return unmatched(self.diagnostics, nodes, mine)
+
+    def wait_heard(self, publishers: dict, nodes, timeout: float) -> list[str]:
+        """Poll until each of our ``publishers`` (topic -> rclpy publisher) reaches every
+        node of ``nodes`` that subscribes to its topic, both ways (and our own subscriptions
+        to it; see :func:`~mns_ros.ros.matching.unheard`). Returns what is still missing."""
+        local = [s.topic_name for s in self.node.subscriptions]
+
+        def missing() -> list[str]:
+            offered = {p.topic_name: p.get_subscription_count() for p in publishers.values()}
+            return unheard(self.diagnostics, nodes, offered, local)
+        self.poll(lambda: not missing(), timeout)
+        return missing()
 
     def wait_rejoined(self, node: str, before: dict, timeout: float) -> list[str]:
         """Poll until ``node``, started again since the /diagnostics snapshot ``before``

@@ -48,6 +48,27 @@ def unmatched(diagnostics: dict[str, dict[str, str]], nodes, also_reading=()) ->
     return out
 
 
+def unheard(diagnostics: dict[str, dict[str, str]], nodes, offered: dict[str, int], local_readers=()) -> list[str]:
+    """What keeps the caller's publishers from reaching every node of ``nodes`` that
+    subscribes to their topics. ``offered``: topic -> the caller's publisher's current
+    matched count, which must reach the subscribing nodes plus ``local_readers`` (the
+    caller's own subscriptions, one per listing); each subscribing node must count a
+    publisher more than the nodes that publish the topic (the caller's)."""
+    reads = {n: _topics(v, INPUTS) for n, v in diagnostics.items() if n in nodes}
+    writes = {n: _topics(v, OUTPUTS) for n, v in diagnostics.items() if n in nodes}
+    out = [f"{n}: no /diagnostics" for n in nodes if n not in diagnostics]
+    for topic, count in offered.items():
+        readers = [n for n, r in reads.items() if topic in r]
+        want = len(readers) + list(local_readers).count(topic)
+        if count < want:
+            out.append(f"{topic}: our publisher has {count} of {want} subscribers")
+        for n in readers:
+            need = sum(topic in w for m, w in writes.items() if m != n) + 1
+            if reads[n][topic] < need:
+                out.append(f"{n}: {topic} has {reads[n][topic]} of {need} publishers")
+    return out
+
+
 def not_rejoined(before: dict[str, dict[str, str]], now: dict[str, dict[str, str]], node: str) -> list[str]:
     """What is missing before ``node``, started again since the snapshot ``before``, is
     connected as its old process was: a new pid; each of its subscriptions and publishers
