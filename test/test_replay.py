@@ -209,12 +209,12 @@ def test_replaying_the_visual_input_reproduces_the_mirror_codes_and_recognitions
         outputs = [t for t in OUTPUTS if t not in played]          # of the graph, before playing
         assert client.poll(lambda: not client.unmatched(outputs), 30), client.unmatched(outputs)
         # Playback waits for a subscriber on every played topic; /clock has none in the
-        # graph, so it starts when this test subscribes to /clock: once every node of the
-        # graph has matched the player's publishers (their /diagnostics say so).
+        # graph, so it starts when this test subscribes to /clock: once the graph's nodes
+        # and the player have matched each other both ways (their /diagnostics say so).
         log = open(tmp_path / "play.log", "w")
         player = processes(MNS, "play", str(bag), "--topics", *played, "/clock", "--rate", rate,
                            "--wait-for-subscribers", stdout=log, stderr=subprocess.STDOUT)
-        missing = client.wait_matched(nodes, 60)
+        missing = client.wait_matched([*nodes, "mns_player"], 60)
         assert not missing, (missing, (tmp_path / "play.log").read_text())
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock

@@ -18,6 +18,7 @@ CLOCK_TOPIC = "/clock"
 MATCH_GRACE_S = 5.0       # how long --wait-for-subscribers waits for a subscriber that cannot match
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 MAX_SLEEP_S = 0.05        # stop requests are noticed within this
+STATUS_PERIOD_S = 0.2     # /diagnostics while --wait-for-subscribers holds playback
 
 
 def due_s(timestamp_ns: int, start_ns: int, rate: float) -> float:
@@ -80,6 +81,22 @@ class Player:
     def subscribers_missing(self) -> list[str]:
         """Played topics that no subscriber has matched yet."""
         return [t for t, p in self.publishers.items() if p.get_subscription_count() == 0]
+
+    def status(self, state: str):
+        """A DiagnosticArray with this player's matches, keyed as the graph's nodes key
+        theirs (``subscribers/<topic>``), so that a client can check that the player's
+        publishers know every subscriber (ros/matching.py) before playback starts."""
+        import os
+
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        values = {"pid": str(os.getpid()), "state": state,
+                  **{f"subscribers{p.topic_name}": str(p.get_subscription_count())
+                     for p in self.publishers.values()}}
+        status = DiagnosticStatus(name=self.node.get_fully_qualified_name(), hardware_id="mns_ros",
+                                  message=state, values=[KeyValue(key=k, value=v) for k, v in values.items()])
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        return msg
 
     def subscribers_unmatched(self) -> list[str]:
         """Played topics with a subscriber that discovery shows but that has not matched
@@ -169,22 +186,35 @@ def _wait_for_subscribers(player: Player, context, should_stop: Callable[[], boo
     """Hold until every played topic has a subscriber and every subscriber discovery shows
     has matched (a topic often has several: the grasp events go to four nodes); one that
     has not matched within MATCH_GRACE_S once all topics have one (incompatible QoS) is
-    named and not waited for."""
+    named and not waited for. Meanwhile the player's matches go out on /diagnostics
+    (:meth:`Player.status`), as its node's name."""
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.executors import SingleThreadedExecutor
 
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(player.node)
+    diagnostics = player.node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+    next_status = 0.0
+
+    def spin() -> None:
+        nonlocal next_status
+        if time.monotonic() >= next_status:
+            diagnostics.publish(player.status("waiting for subscribers"))
+            next_status = time.monotonic() + STATUS_PERIOD_S
+        executor.spin_once(timeout_sec=MAX_SLEEP_S)
+
     try:
         if player.subscribers_missing():
             log(f"waiting for subscribers on {', '.join(player.subscribers_missing())}")
         while player.subscribers_missing() and not should_stop():
-            executor.spin_once(timeout_sec=MAX_SLEEP_S)
+            spin()
         deadline = time.monotonic() + MATCH_GRACE_S
         while player.subscribers_unmatched() and not should_stop():
             if time.monotonic() >= deadline:
                 log(f"warning: subscribers on {', '.join(player.subscribers_unmatched())} have not matched "
                     f"after {MATCH_GRACE_S:g} s (incompatible QoS?); playing without them")
                 break
-            executor.spin_once(timeout_sec=MAX_SLEEP_S)
+            spin()
+        diagnostics.publish(player.status("playing"))
     finally:
         executor.shutdown()
