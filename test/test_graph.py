@@ -21,6 +21,7 @@ import pytest
 import yaml
 
 from mns_ros.nodes.graph import GRAPH, default_params_file
+from mns_ros.ros.diagnostics import values_by_node
 from mns_ros.ros.graph_client import GraphClient
 
 SELF, OTHER = 0, 1
@@ -192,8 +193,7 @@ def diagnostics(ros_node, want: dict[str, set[str]], timeout: float, until=None)
     latest: dict[str, dict[str, str]] = {}
 
     def on(msg):
-        for st in msg.status:
-            latest[st.name.lstrip("/")] = {kv.key: kv.value for kv in st.values}
+        latest.update(values_by_node(msg))
 
     sub = ros_node.create_subscription(DiagnosticArray, "/diagnostics", on, 50)
     deadline = time.monotonic() + timeout

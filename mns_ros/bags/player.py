@@ -86,17 +86,8 @@ class Player:
         """A DiagnosticArray with this player's matches, keyed as the graph's nodes key
         theirs (``subscribers/<topic>``), so that a client can check that the player's
         publishers know every subscriber (ros/matching.py) before playback starts."""
-        import os
-
-        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-        values = {"pid": str(os.getpid()), "state": state,
-                  **{f"subscribers{p.topic_name}": str(p.get_subscription_count())
-                     for p in self.publishers.values()}}
-        status = DiagnosticStatus(name=self.node.get_fully_qualified_name(), hardware_id="mns_ros",
-                                  message=state, values=[KeyValue(key=k, value=v) for k, v in values.items()])
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.node.get_clock().now().to_msg()
-        return msg
+        from ..ros.diagnostics import match_values, status_array
+        return status_array(self.node, {"state": state, **match_values(self.node)}, state)
 
     def subscribers_unmatched(self) -> list[str]:
         """Played topics with a subscriber that discovery shows but that has not matched

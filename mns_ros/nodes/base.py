@@ -11,19 +11,18 @@ from types import SimpleNamespace
 from typing import Any, Callable, Sequence
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 
+from ..ros.diagnostics import PLUMBING, match_values, status_array
 from ..ros.spin import spin_until_stopped
 from .convert import BadMessage
 
 WARN_PERIOD_S = 10.0        # at most one warning per cause in this period
 DIAGNOSTICS_PERIOD_S = 1.0
-# topics every node has, which say nothing about the graph
-_PLUMBING = ("/parameter_events", "/rosout", "/diagnostics")
 
 
 @dataclass(frozen=True)
@@ -111,37 +110,32 @@ class MnsNode(Node):
     # Every match and unmatch of a publisher or subscription is counted, and /diagnostics
     # goes out at once so that its counts are current (see ros/matching.py for their use).
     def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
-        if topic in _PLUMBING or kwargs.get("event_callbacks") is not None:
-            return super().create_publisher(msg_type, topic, qos_profile, **kwargs)
-        on_matched, bind = self._match_counter("subscribers")
-        return bind(super().create_publisher(msg_type, topic, qos_profile, **kwargs,
-                                             event_callbacks=PublisherEventCallbacks(matched=on_matched)))
+        on_matched = self._match_counter("subscribers", topic, kwargs)
+        if on_matched is not None:
+            kwargs["event_callbacks"] = PublisherEventCallbacks(matched=on_matched)
+        return super().create_publisher(msg_type, topic, qos_profile, **kwargs)
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
-        if topic in _PLUMBING or kwargs.get("event_callbacks") is not None:
-            return super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs)
-        on_matched, bind = self._match_counter("publishers")
-        return bind(super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs,
-                                                event_callbacks=SubscriptionEventCallbacks(matched=on_matched)))
+        on_matched = self._match_counter("publishers", topic, kwargs)
+        if on_matched is not None:
+            kwargs["event_callbacks"] = SubscriptionEventCallbacks(matched=on_matched)
+        return super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs)
 
-    def _match_counter(self, side: str):
-        """A matched-event callback keeping ``<side>_total/<topic>`` (every endpoint the
-        entity has matched since the node started, gone ones included: DDS keeps a dead
-        process's endpoints matched until their lease runs out, ~20 s, so only this total
-        shows that a node started again has been matched), and a function that tells it
-        the entity once created (its topic name is resolved then)."""
-        entity = []
+    def _match_counter(self, side: str, topic: str, kwargs: dict):
+        """A matched-event callback keeping ``<side>_total/<topic>``: every endpoint the
+        entity has matched since the node started, gone ones included. DDS keeps a dead
+        process's endpoints matched until their lease runs out (~20 s), so only this total
+        shows that a node started again has been matched. None for the plumbing topics and
+        for a caller that brings event callbacks of its own."""
+        name = self.resolve_topic_name(topic)
+        if name in PLUMBING or kwargs.get("event_callbacks") is not None:
+            return None
 
         def on_matched(info) -> None:
-            if entity:
-                self._matched_total[f"{side}_total{entity[0].topic_name}"] = info.total_count
-                if hasattr(self, "_diagnostics"):
-                    self._publish_diagnostics()
-
-        def bind(e):
-            entity.append(e)
-            return e
-        return on_matched, bind
+            self._matched_total[f"{side}_total{name}"] = info.total_count
+            if hasattr(self, "_diagnostics"):
+                self._publish_diagnostics()
+        return on_matched
 
     def _declare(self, params: Sequence[Param]) -> SimpleNamespace:
         values = {}
@@ -181,28 +175,19 @@ class MnsNode(Node):
         return {}
 
     def _publish_diagnostics(self) -> None:
-        status = DiagnosticStatus(name=self.get_fully_qualified_name(), hardware_id="mns_ros")
         dropped = self.drop.total
-        status.level = DiagnosticStatus.WARN if dropped else DiagnosticStatus.OK
-        status.message = (f"dropped {dropped} bad message(s): "
-                          + ", ".join(f"{c} {n}" for c, n in sorted(self.drop.counts.items()))
-                          if dropped else "ok")
+        message = (f"dropped {dropped} bad message(s): "
+                   + ", ".join(f"{c} {n}" for c, n in sorted(self.drop.counts.items()))
+                   if dropped else "ok")
         values = {f"dropped/{c}": str(n) for c, n in sorted(self.drop.counts.items())}
         values["dropped/total"] = str(dropped)
-        values["pid"] = str(os.getpid())
         values.update({k: str(v) for k, v in sorted(self.stats.items())})
-        # publishers matched to each input and subscribers matched to each output now, and
-        # the totals since start: ros/matching.py reads from them whether the graph is whole
-        values.update({f"publishers{sub.topic_name}": str(sub.get_publisher_count())
-                       for sub in self.subscriptions if sub.topic_name not in _PLUMBING})
-        values.update({f"subscribers{pub.topic_name}": str(pub.get_subscription_count())
-                       for pub in self.publishers if pub.topic_name not in _PLUMBING})
+        # endpoints matched to each input and output now, and the totals since start:
+        # ros/matching.py reads from them whether the graph is whole
+        values.update(match_values(self))
         values.update({k: str(v) for k, v in sorted(self._matched_total.items())})
         values.update(self.diagnostic_values())
-        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self._diagnostics.publish(msg)
+        self._diagnostics.publish(status_array(self, values, message, warn=bool(dropped)))
 
 
 def _type_name(value: Any) -> str:

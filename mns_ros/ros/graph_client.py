@@ -11,6 +11,7 @@ from typing import Callable
 
 import numpy as np
 
+from .diagnostics import values_by_node
 from .matching import not_rejoined, unheard, unmatched
 from .motor_reports import is_not_ready, parse_abandoned
 
@@ -147,8 +148,7 @@ class GraphClient:
         return not_rejoined(before, self.diagnostics, node)
 
     def _on_diagnostics(self, msg) -> None:
-        for st in msg.status:
-            self.diagnostics[st.name.lstrip("/")] = {kv.key: kv.value for kv in st.values}
+        self.diagnostics.update(values_by_node(msg))
 
     # --- collection ----------------------------------------------------------------------
     def _seq(self, seq: int) -> Sequence:
