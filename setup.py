@@ -1,6 +1,7 @@
 """ament_python set-up for mns_ros: installs the package, its ament index marker, the
 package manifest, parameter files, launch files and the shipped run (runs/default), and one
 console script per node."""
+
 import os
 from glob import glob
 
@@ -15,8 +16,11 @@ console_scripts = [f"{n} = mns_ros.nodes.{n}:main" for n in NODES] + [
 ]
 
 # The shipped trained run (what the nodes load by default), every file in its place.
-shipped_run = [("share/" + package_name + "/" + d, [os.path.join(d, f) for f in files])
-               for d, _, files in os.walk("runs/default") if files]
+shipped_run = [
+    ("share/" + package_name + "/" + d, [os.path.join(d, f) for f in files])
+    for d, _, files in os.walk("runs/default")
+    if files
+]
 
 setup(
     name=package_name,
@@ -27,7 +31,8 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
-    ] + shipped_run,
+    ]
+    + shipped_run,
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="mns_ros developers",

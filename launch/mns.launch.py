@@ -9,11 +9,12 @@ Arguments:
                       run_dir; empty there = the shipped run)
   respawn:=true       start a node again when it exits (default false)
 """
-from launch import LaunchDescription
+
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from launch import LaunchDescription
 from mns_ros.nodes.graph import GRAPH, RUN_DIR_NODES, default_params_file
 
 
@@ -26,17 +27,36 @@ def _nodes(context):
         overrides = dict(spec.params)
         if run_dir and spec.name in RUN_DIR_NODES:
             overrides["run_dir"] = run_dir
-        nodes.append(Node(package="mns_ros", executable=spec.executable, name=spec.name, output="screen",
-                          parameters=[params_file, overrides], respawn=respawn, respawn_delay=1.0))
+        nodes.append(
+            Node(
+                package="mns_ros",
+                executable=spec.executable,
+                name=spec.name,
+                output="screen",
+                parameters=[params_file, overrides],
+                respawn=respawn,
+                respawn_delay=1.0,
+            )
+        )
     return nodes
 
 
 def generate_launch_description() -> LaunchDescription:
-    return LaunchDescription([
-        DeclareLaunchArgument("params_file", default_value=default_params_file(),
-                              description="parameters of every node (ros__parameters form)"),
-        DeclareLaunchArgument("run_dir", default_value="",
-                              description="trained run directory; empty: the params file's run_dir"),
-        DeclareLaunchArgument("respawn", default_value="false", description="restart nodes that exit"),
-        OpaqueFunction(function=_nodes),
-    ])
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument(
+                "params_file",
+                default_value=default_params_file(),
+                description="parameters of every node (ros__parameters form)",
+            ),
+            DeclareLaunchArgument(
+                "run_dir",
+                default_value="",
+                description="trained run directory; empty: the params file's run_dir",
+            ),
+            DeclareLaunchArgument(
+                "respawn", default_value="false", description="restart nodes that exit"
+            ),
+            OpaqueFunction(function=_nodes),
+        ]
+    )

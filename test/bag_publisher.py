@@ -13,6 +13,7 @@ of --wait-for), waits until reliable messages are acknowledged, prints 'done' an
 ``stream``: JointState with position [i] for i = 0, 1, 2, ... until stopped.
 
 :func:`episode_messages` is imported by the tests to know what was sent."""
+
 from __future__ import annotations
 
 import argparse
@@ -21,7 +22,7 @@ import time
 
 JOINTS = tuple(f"joint_{i:02d}" for i in range(16))
 PERSPECTIVES = (0, 90, 180, 270)
-STEP_NS = 40_000_000            # simulation time per control step
+STEP_NS = 40_000_000  # simulation time per control step
 
 
 def joint_positions(seq: int, step: int) -> list[float]:
@@ -48,23 +49,65 @@ def episode_messages(grasps: int, steps: int, clock: bool = False) -> list[tuple
     for k in range(grasps):
         seq = k + 1
         grasp = k % 3
-        out.append(("/mns/grasp_event", GraspEvent(header=Header(stamp=stamp(t)), phase=GraspEvent.PHASE_START,
-                                                   grasp=grasp, actor=GraspEvent.ACTOR_SELF, perspective=0,
-                                                   sequence_id=seq, steps=0, success=False)))
+        out.append(
+            (
+                "/mns/grasp_event",
+                GraspEvent(
+                    header=Header(stamp=stamp(t)),
+                    phase=GraspEvent.PHASE_START,
+                    grasp=grasp,
+                    actor=GraspEvent.ACTOR_SELF,
+                    perspective=0,
+                    sequence_id=seq,
+                    steps=0,
+                    success=False,
+                ),
+            )
+        )
         for s in range(steps):
             if clock:
                 out.append(("/clock", Clock(clock=stamp(t))))
-            out.append(("/joint_states", JointState(header=Header(stamp=stamp(t)), name=list(JOINTS),
-                                                    position=joint_positions(seq, s))))
+            out.append(
+                (
+                    "/joint_states",
+                    JointState(
+                        header=Header(stamp=stamp(t)),
+                        name=list(JOINTS),
+                        position=joint_positions(seq, s),
+                    ),
+                )
+            )
             for p in PERSPECTIVES:
-                out.append(("/stsp/input", Keypoints(header=Header(stamp=stamp(t), frame_id="retina"),
-                                                     actor=Keypoints.ACTOR_SELF, perspective=p,
-                                                     sequence_id=seq, step=s, retina=retina(seq, s, p))))
+                out.append(
+                    (
+                        "/stsp/input",
+                        Keypoints(
+                            header=Header(stamp=stamp(t), frame_id="retina"),
+                            actor=Keypoints.ACTOR_SELF,
+                            perspective=p,
+                            sequence_id=seq,
+                            step=s,
+                            retina=retina(seq, s, p),
+                        ),
+                    )
+                )
             out.append(("/test/sensor", String(data=f"{seq}:{s}")))
             t += STEP_NS
-        out.append(("/mns/grasp_event", GraspEvent(header=Header(stamp=stamp(t)), phase=GraspEvent.PHASE_END,
-                                                   grasp=grasp, actor=GraspEvent.ACTOR_SELF, perspective=0,
-                                                   sequence_id=seq, steps=steps, success=(k % 2 == 0))))
+        out.append(
+            (
+                "/mns/grasp_event",
+                GraspEvent(
+                    header=Header(stamp=stamp(t)),
+                    phase=GraspEvent.PHASE_END,
+                    grasp=grasp,
+                    actor=GraspEvent.ACTOR_SELF,
+                    perspective=0,
+                    sequence_id=seq,
+                    steps=steps,
+                    success=(k % 2 == 0),
+                ),
+            )
+        )
         t += STEP_NS
     return out
 
@@ -81,8 +124,12 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--period", type=float, default=0.01)
     ap.add_argument("--clock", action="store_true")
     ap.add_argument("--rate", type=float, default=100.0)
-    ap.add_argument("--wait-for", nargs="+", metavar="TOPIC",
-                    help="start when these topics have a subscriber (default: all published)")
+    ap.add_argument(
+        "--wait-for",
+        nargs="+",
+        metavar="TOPIC",
+        help="start when these topics have a subscriber (default: all published)",
+    )
     args = ap.parse_args(argv)
 
     rclpy.init()
@@ -92,12 +139,13 @@ def main(argv: list[str]) -> int:
     try:
         if args.mode == "stream":
             from sensor_msgs.msg import JointState
+
             pub = node.create_publisher(JointState, "/joint_states", reliable)
             i = 0
-            while rclpy.ok():       # rclpy's SIGINT handler ends the context
+            while rclpy.ok():  # rclpy's SIGINT handler ends the context
                 try:
                     pub.publish(JointState(name=["joint_00"], position=[float(i)]))
-                except Exception:   # noqa: BLE001 - the context went away between checks
+                except Exception:
                     break
                 i += 1
                 time.sleep(1.0 / args.rate)
@@ -114,7 +162,7 @@ def main(argv: list[str]) -> int:
         for topic, msg in messages:
             pubs[topic].publish(msg)
             if topic in ("/test/sensor", "/mns/grasp_event"):
-                time.sleep(args.period)      # one control step; events apart from steps
+                time.sleep(args.period)  # one control step; events apart from steps
         for p in pubs.values():
             p.wait_for_all_acked(Duration(seconds=10))
         print("done", flush=True)

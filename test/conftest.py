@@ -1,5 +1,6 @@
 """Test-wide ROS 2 isolation: loopback discovery only, a domain id of this run's own, and
 logs in a temporary folder. Set before any test imports rclpy; child processes inherit it."""
+
 from __future__ import annotations
 
 import os
@@ -12,7 +13,7 @@ import pytest
 
 from mns_ros.ros.domain import claim_domain_id
 
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"   # never multicast on the LAN
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # never multicast on the LAN
 os.environ["ROS_DOMAIN_ID"] = str(claim_domain_id())
 _LOG_DIR = tempfile.mkdtemp(prefix="mns_ros-test-logs-")
 os.environ["ROS_LOG_DIR"] = _LOG_DIR
@@ -21,14 +22,16 @@ os.environ.pop("ROS_STATIC_PEERS", None)
 
 
 def pytest_report_header(config):
-    return (f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} "
-            f"ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_LOG_DIR={_LOG_DIR}")
+    return (
+        f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} "
+        f"ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_LOG_DIR={_LOG_DIR}"
+    )
 
 
 def pytest_sessionfinish(session, exitstatus):
     if exitstatus == 0:
         shutil.rmtree(_LOG_DIR, ignore_errors=True)
-    else:               # the nodes' logs are what tells why a graph test failed: keep them
+    else:  # the nodes' logs are what tells why a graph test failed: keep them
         print(f"\nnode logs of this failed run kept in {_LOG_DIR}")
 
 
@@ -83,6 +86,7 @@ def graph_run(tmp_path_factory):
     """A small trained run the graph's nodes load, made in a few seconds
     (mns_ros.pipeline.plumbing: an untrained arm moves, the maps train a few epochs)."""
     from mns_ros.pipeline.plumbing import plumbing_run
+
     return plumbing_run(tmp_path_factory.mktemp("graph_run") / "run")
 
 
@@ -98,9 +102,28 @@ def demo_recording(graph_run, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("demo")
     bag, picture = tmp / "demo_bag", tmp / "codes.png"
     exe = os.path.join(os.path.dirname(sys.executable), "mns")
-    out = subprocess.run([exe, "demo", "--run", str(graph_run.path), "--own", "2", "--instances", "1",
-                          "--rate", "4", "--json", "--figure", str(picture), "--record", str(bag)],
-                         capture_output=True, text=True, timeout=300)
+    out = subprocess.run(
+        [
+            exe,
+            "demo",
+            "--run",
+            str(graph_run.path),
+            "--own",
+            "2",
+            "--instances",
+            "1",
+            "--rate",
+            "4",
+            "--json",
+            "--figure",
+            str(picture),
+            "--record",
+            str(bag),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     try:
         result = json.loads(out.stdout.strip().splitlines()[-1])
     except (ValueError, IndexError):

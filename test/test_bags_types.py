@@ -1,20 +1,31 @@
 """Message definitions for bags: rosbags' type hashes equal rosidl's for every mns_msgs
 type and the standard types the graph uses, whether the definitions come from the
 installed share/ or from the source checkout's msg_defs/."""
+
 from __future__ import annotations
 
 import pytest
 
 from mns_ros.bags import types as bag_types
 
-STANDARD = ("sensor_msgs/msg/JointState", "sensor_msgs/msg/Image", "rosgraph_msgs/msg/Clock",
-            "diagnostic_msgs/msg/DiagnosticArray", "std_msgs/msg/String", "geometry_msgs/msg/Point")
+STANDARD = (
+    "sensor_msgs/msg/JointState",
+    "sensor_msgs/msg/Image",
+    "rosgraph_msgs/msg/Clock",
+    "diagnostic_msgs/msg/DiagnosticArray",
+    "std_msgs/msg/String",
+    "geometry_msgs/msg/Point",
+)
 
 
 def test_mns_msgs_are_all_found():
     names = bag_types.mns_msg_types()
-    assert names == ["mns_msgs/msg/GraspEvent", "mns_msgs/msg/Keypoints",
-                     "mns_msgs/msg/Recognition", "mns_msgs/msg/SparseCode"]
+    assert names == [
+        "mns_msgs/msg/GraspEvent",
+        "mns_msgs/msg/Keypoints",
+        "mns_msgs/msg/Recognition",
+        "mns_msgs/msg/SparseCode",
+    ]
 
 
 @pytest.mark.parametrize("type_name", bag_types.mns_msg_types() + list(STANDARD))

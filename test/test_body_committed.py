@@ -1,6 +1,7 @@
 """The committed motor model and grasp dataset load with the current code and agree with
 each other (a model saved by an older ExecutivePolicy layout fails here, not in a user's
 `mns dataset generate`)."""
+
 import os
 
 import numpy as np
@@ -15,7 +16,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def test_committed_policy_loads_and_acts():
     policy = load_policy(os.path.join(ROOT, "data", "motor"))
     assert policy.reach.n_state == ex.N_REACH_STATE and policy.grasp.n_action == ex.N_GRASP_ACTION
-    policy.begin(ex.ObjectInfo("side", np.array([-0.27, 0.11, -0.025]), np.array([0.02, 0.006, 0.025])), ex.HOME)
+    policy.begin(
+        ex.ObjectInfo("side", np.array([-0.27, 0.11, -0.025]), np.array([0.02, 0.006, 0.025])),
+        ex.HOME,
+    )
     cmd = policy.step(ex.HOME)
     assert cmd.shape == (16,) and np.all(np.isfinite(cmd))
 

@@ -1,5 +1,6 @@
 """MLP and CACLA (thesis 3.1.2, Algorithm 1): a hand-computed update, the sign rule of
 the actor update, a 1-D continuous task solved, and the model file round trip."""
+
 import numpy as np
 import pytest
 
@@ -20,10 +21,10 @@ def test_hand_computed_cacla_step():
     agent.critic = tiny(0.8, 0.1, 0.5, 0.2, "linear")
     agent.actor = tiny(0.4, 0.0, -0.3, 0.05, "tanh")
     s, s2, r, a_tilde = 1.0, -0.5, 1.0, 0.3
-    hc = np.tanh(0.9)                      # critic hidden at s
+    hc = np.tanh(0.9)  # critic hidden at s
     V = 0.5 * hc + 0.2
     V2 = 0.5 * np.tanh(0.8 * -0.5 + 0.1) + 0.2
-    delta = r + 0.9 * V2 - V               # eq. 3.5
+    delta = r + 0.9 * V2 - V  # eq. 3.5
     ha = np.tanh(0.4)
     a = np.tanh(-0.3 * ha + 0.05)
     got = agent.update([s], [a_tilde], r, [s2], False)
@@ -33,13 +34,13 @@ def test_hand_computed_cacla_step():
     g = 0.2 * delta
     assert agent.critic.b2[0] == pytest.approx(0.2 + g)
     assert agent.critic.W2[0, 0] == pytest.approx(0.5 + g * hc)
-    assert agent.critic.b1[0] == pytest.approx(0.1 + g * 0.5 * (1 - hc ** 2))
-    assert agent.critic.W1[0, 0] == pytest.approx(0.8 + g * 0.5 * (1 - hc ** 2) * s)
+    assert agent.critic.b1[0] == pytest.approx(0.1 + g * 0.5 * (1 - hc**2))
+    assert agent.critic.W1[0, 0] == pytest.approx(0.8 + g * 0.5 * (1 - hc**2) * s)
     # eq. 3.7: theta_A += alpha (a~ - a) da/dtheta_A (tanh output unit)
-    ga = 0.1 * (a_tilde - a) * (1 - a ** 2)
+    ga = 0.1 * (a_tilde - a) * (1 - a**2)
     assert agent.actor.b2[0] == pytest.approx(0.05 + ga)
     assert agent.actor.W2[0, 0] == pytest.approx(-0.3 + ga * ha)
-    assert agent.actor.W1[0, 0] == pytest.approx(0.4 + ga * -0.3 * (1 - ha ** 2) * s)
+    assert agent.actor.W1[0, 0] == pytest.approx(0.4 + ga * -0.3 * (1 - ha**2) * s)
 
 
 def test_actor_moves_only_on_positive_td_error():
@@ -53,7 +54,7 @@ def test_actor_moves_only_on_positive_td_error():
     assert (delta < 0).all()
     for k, v in agent.actor.arrays().items():
         np.testing.assert_array_equal(v, before[k])
-    assert not np.array_equal(agent.critic.W2, critic_before)   # the critic still learned
+    assert not np.array_equal(agent.critic.W2, critic_before)  # the critic still learned
     delta = agent.update(s, np.full((4, 2), 0.9), np.full(4, 100.0), s, True)
     assert (delta > 0).all()
     assert not np.array_equal(agent.actor.W2, before["W2"])
@@ -78,8 +79,17 @@ def run_toy(agent, episodes, rng, explore):
 
 def test_cacla_solves_one_dimensional_reaching():
     rng = np.random.default_rng(0)
-    agent = CACLA(2, 1, n_hidden=16, alpha_actor=0.05, alpha_critic=0.05, gamma=0.8,
-                  sigma=0.3, rng=0, batch_mean=False)
+    agent = CACLA(
+        2,
+        1,
+        n_hidden=16,
+        alpha_actor=0.05,
+        alpha_critic=0.05,
+        gamma=0.8,
+        sigma=0.3,
+        rng=0,
+        batch_mean=False,
+    )
     untrained = run_toy(agent, 500, np.random.default_rng(99), explore=False)
     assert (untrained < 0.05).mean() < 0.3
     for it in range(600):
@@ -118,16 +128,16 @@ def test_bad_arguments():
 def test_cacla_var_scales_the_actor_step_by_the_size_of_the_improvement():
     plain = CACLA(1, 1, n_hidden=1, alpha_actor=0.1, sigma=0.0, rng=0)
     var = CACLA(1, 1, n_hidden=1, alpha_actor=0.1, sigma=0.0, rng=0, variance_scaled=True)
-    var.var = 0.01                     # std 0.1: a delta near 1 counts about 10 times
+    var.var = 0.01  # std 0.1: a delta near 1 counts about 10 times
     for agent in (plain, var):
-        agent.critic = tiny(0.0, 0.0, 0.0, 0.0, "linear")     # V = 0, so delta = r
+        agent.critic = tiny(0.0, 0.0, 0.0, 0.0, "linear")  # V = 0, so delta = r
         agent.actor = tiny(0.5, 0.0, 0.5, 0.0, "tanh")
     plain.update([1.0], [0.9], 1.0, [1.0], True)
     var.update([1.0], [0.9], 1.0, [1.0], True)
     moved_plain = plain.actor.b2[0]
     moved_var = var.actor.b2[0]
     assert moved_var == pytest.approx(10 * moved_plain)
-    assert var.var > 0.01              # the running variance took delta^2 in
+    assert var.var > 0.01  # the running variance took delta^2 in
 
 
 def test_actor_learns_toward_the_executed_clipped_action():

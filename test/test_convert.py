@@ -1,4 +1,5 @@
 """Message checks of the nodes: every malformed input is named by its cause."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -7,8 +8,16 @@ from geometry_msgs.msg import Point
 from mns_msgs.msg import Keypoints, SparseCode
 from sensor_msgs.msg import JointState
 
-from mns_ros.nodes.convert import (BadMessage, activity_image, code_bits, joint_positions, keypoint_array,
-                                   keypoints_actor, make_code, retina_array)
+from mns_ros.nodes.convert import (
+    BadMessage,
+    activity_image,
+    code_bits,
+    joint_positions,
+    keypoint_array,
+    keypoints_actor,
+    make_code,
+    retina_array,
+)
 
 NAMES = [f"j{i}" for i in range(16)]
 
@@ -20,11 +29,23 @@ def cause(fn, *args):
 
 
 def test_joint_positions_reorders_and_checks():
-    msg = JointState(name=list(reversed(NAMES)) + ["extra"], position=[float(i) for i in range(16)] + [9.0])
-    assert joint_positions(msg, NAMES).tolist() == [float(15 - i) for i in range(16)]   # ours, in our order
-    assert cause(joint_positions, JointState(name=NAMES, position=[0.0] * 15), NAMES) == "wrong_length"
-    assert cause(joint_positions, JointState(name=["a"] * 16, position=[0.0] * 16), NAMES) == "unknown_joint_names"
-    assert cause(joint_positions, JointState(name=NAMES, position=[float("nan")] + [0.0] * 15), NAMES) == "nan"
+    msg = JointState(
+        name=list(reversed(NAMES)) + ["extra"], position=[float(i) for i in range(16)] + [9.0]
+    )
+    assert joint_positions(msg, NAMES).tolist() == [
+        float(15 - i) for i in range(16)
+    ]  # ours, in our order
+    assert (
+        cause(joint_positions, JointState(name=NAMES, position=[0.0] * 15), NAMES) == "wrong_length"
+    )
+    assert (
+        cause(joint_positions, JointState(name=["a"] * 16, position=[0.0] * 16), NAMES)
+        == "unknown_joint_names"
+    )
+    assert (
+        cause(joint_positions, JointState(name=NAMES, position=[float("nan")] + [0.0] * 15), NAMES)
+        == "nan"
+    )
 
 
 def test_keypoints_and_retina_checks():
@@ -51,8 +72,16 @@ def test_code_round_trip_and_checks():
     assert cause(code_bits, msg, "STSp", 12, 12) == "wrong_shape"
     big = SparseCode(area="STSp", rows=16, cols=16, k=1, active=[256])
     assert cause(code_bits, big, "STSp", 16, 16) == "code_too_large"
-    assert cause(code_bits, SparseCode(area="STSp", rows=16, cols=16, k=2, active=[1]), "STSp", 16, 16) == "wrong_length"
-    assert cause(code_bits, SparseCode(area="STSp", rows=16, cols=16, k=2, active=[1, 1]), "STSp", 16, 16) == "repeated_units"
+    assert (
+        cause(code_bits, SparseCode(area="STSp", rows=16, cols=16, k=2, active=[1]), "STSp", 16, 16)
+        == "wrong_length"
+    )
+    assert (
+        cause(
+            code_bits, SparseCode(area="STSp", rows=16, cols=16, k=2, active=[1, 1]), "STSp", 16, 16
+        )
+        == "repeated_units"
+    )
 
 
 def test_activity_image():

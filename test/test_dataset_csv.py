@@ -1,5 +1,6 @@
 """Dataset CSV layout: exact round trip, and one clear error naming file and line for bad
 input (through the `mns dataset` command as a user meets it)."""
+
 import csv
 import os
 
@@ -16,12 +17,16 @@ def synthetic(n=5, seed=0):
     rng = np.random.default_rng(seed)
     lengths = rng.integers(3, 9, n)
     return GraspDataset(
-        grasp=np.arange(n) % 3, instance=np.arange(n) // 3, success=rng.random(n) > 0.3,
+        grasp=np.arange(n) % 3,
+        instance=np.arange(n) // 3,
+        success=rng.random(n) > 0.3,
         motor=[rng.uniform(-1, 1, (T, 16)).astype(np.float32) for T in lengths],
         visual=[rng.uniform(-1, 1, (4, T, 40)).astype(np.float32) for T in lengths],
-        joint_names=JOINT_NAMES, joint_range=JOINT_RANGE,
+        joint_names=JOINT_NAMES,
+        joint_range=JOINT_RANGE,
         retina_range=np.stack([rng.uniform(0, 100, 40), rng.uniform(200, 300, 40)], axis=1),
-        meta={"seed": seed, "note": "synthetic"})
+        meta={"seed": seed, "note": "synthetic"},
+    )
 
 
 def test_csv_round_trip_is_exact(tmp_path):
@@ -52,14 +57,17 @@ def _rewrite(path, line_no, fn):
         csv.writer(f).writerows(rows)
 
 
-@pytest.mark.parametrize("file,line,edit,message", [
-    ("motor.csv", 3, lambda r: r[:1] + ["pinch"] + r[2:], "unknown grasp 'pinch'"),
-    ("motor.csv", 4, lambda r: r[:7] + ["abc"] + r[8:], "is not a number"),
-    ("motor.csv", 2, lambda r: r[:-1], "expected 21 fields, got 20"),
-    ("motor.csv", 5, lambda r: r[:5] + ["1.5"] + r[6:], "outside [-1, 1]"),
-    ("visual.csv", 6, lambda r: r[:2] + ["45"] + r[3:], "perspective 45 must be one of"),
-    ("ranges.csv", 3, lambda r: r[:2] + ["2", "1"], "must be greater than lo"),
-])
+@pytest.mark.parametrize(
+    "file,line,edit,message",
+    [
+        ("motor.csv", 3, lambda r: r[:1] + ["pinch"] + r[2:], "unknown grasp 'pinch'"),
+        ("motor.csv", 4, lambda r: r[:7] + ["abc"] + r[8:], "is not a number"),
+        ("motor.csv", 2, lambda r: r[:-1], "expected 21 fields, got 20"),
+        ("motor.csv", 5, lambda r: r[:5] + ["1.5"] + r[6:], "outside [-1, 1]"),
+        ("visual.csv", 6, lambda r: r[:2] + ["45"] + r[3:], "perspective 45 must be one of"),
+        ("ranges.csv", 3, lambda r: r[:2] + ["2", "1"], "must be greater than lo"),
+    ],
+)
 def test_malformed_row_names_file_and_line(tmp_path, file, line, edit, message):
     export_csv(synthetic(), tmp_path)
     _rewrite(tmp_path / file, line, edit)
@@ -77,7 +85,7 @@ def test_cli_import_error_is_one_line(tmp_path, mns):
     assert res.returncode == 2
     err = res.stderr.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in res.stderr
-    assert f"motor.csv:3: unknown grasp 'pinch'" in err
+    assert "motor.csv:3: unknown grasp 'pinch'" in err
     assert not os.path.exists(tmp_path / "x.npz")
 
 
@@ -87,17 +95,30 @@ def test_cli_rejects_bad_counts_and_names(tmp_path, mns):
     res = mns("sim", "snapshot", "--grasp", "pinch", "--out", str(tmp_path / "x.png"))
     assert res.returncode == 2 and "invalid choice: 'pinch'" in res.stderr
     res = mns("motor", "eval", str(tmp_path / "nowhere"))
-    assert res.returncode == 2 and "no such file" in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    assert (
+        res.returncode == 2
+        and "no such file" in res.stderr
+        and len(res.stderr.strip().splitlines()) == 1
+    )
 
 
 def test_cli_export_import_stats_round_trip(tmp_path, mns):
     ds = synthetic(6)
     ds.save(tmp_path / "d.npz")
-    assert mns("dataset", "export", str(tmp_path / "d.npz"), "--csv", str(tmp_path / "csv")).returncode == 0
-    assert mns("dataset", "import", "--csv", str(tmp_path / "csv"), "--out", str(tmp_path / "e.npz")).returncode == 0
+    assert (
+        mns("dataset", "export", str(tmp_path / "d.npz"), "--csv", str(tmp_path / "csv")).returncode
+        == 0
+    )
+    assert (
+        mns(
+            "dataset", "import", "--csv", str(tmp_path / "csv"), "--out", str(tmp_path / "e.npz")
+        ).returncode
+        == 0
+    )
     res = mns("dataset", "stats", str(tmp_path / "e.npz"), "--json")
     assert res.returncode == 0
     import json
+
     s = json.loads(res.stdout)
     assert s == json.loads(json.dumps(dataset_stats(ds)))
     assert s["per_grasp"]["power"]["instances"] == 2

@@ -1,4 +1,5 @@
 """Dataset generation: structure, the thesis's perspective method, reproducibility."""
+
 import numpy as np
 import pytest
 
@@ -43,10 +44,12 @@ def test_perspectives_are_the_turned_self_trajectory(records):
         back = rr[:, 0] + (ds.visual[0][p_idx].astype(float) + 1) / 2 * (rr[:, 1] - rr[:, 0])
         np.testing.assert_allclose(back, px, atol=1e-3 * (rr[:, 1] - rr[:, 0]).max())
     # the shoulder does not move: one retina point per perspective, distinct perspectives
-    shoulder = np.array([[v[p, :, 2:4] for p in range(4)] for v in ds.visual])   # (n, 4, T, 2)
+    shoulder = np.array([[v[p, :, 2:4] for p in range(4)] for v in ds.visual])  # (n, 4, T, 2)
     assert np.ptp(shoulder[:, :, :, :], axis=(0, 2)).max() < 1e-5
     firsts = shoulder[0, :, 0]
-    assert min(np.linalg.norm(firsts[a] - firsts[b]) for a in range(4) for b in range(a + 1, 4)) > 0.05
+    assert (
+        min(np.linalg.norm(firsts[a] - firsts[b]) for a in range(4) for b in range(a + 1, 4)) > 0.05
+    )
 
 
 def test_generation_is_reproducible_from_the_seed(policy):

@@ -1,5 +1,6 @@
 """The thesis's BAL experiments as commands: data sets, the encoder's separability
 ceiling, results and their JSON, sweeps with pictures, and clear errors."""
+
 from __future__ import annotations
 
 import json
@@ -21,9 +22,9 @@ def test_data_sets_are_as_the_thesis_describes():
     assert X.shape == Y.shape == (12, 16) and (X.sum(1) == 3).all() and (Y.sum(1) == 3).all()
     assert len({r.tobytes() for r in X}) == 12
     for t in range(3):
-        group = X[4 * t:4 * t + 4]
-        assert (Y[4 * t:4 * t + 4] == Y[4 * t]).all()
-        assert group.prod(axis=0).sum() >= 1          # one unit shared by all four
+        group = X[4 * t : 4 * t + 4]
+        assert (Y[4 * t : 4 * t + 4] == Y[4 * t]).all()
+        assert group.prod(axis=0).sum() >= 1  # one unit shared by all four
     assert len({Y[4 * t].tobytes() for t in range(3)}) == 3
 
 
@@ -40,7 +41,7 @@ def test_encoder_success_never_exceeds_the_separable_ceiling():
         one = BAL(4, 2, 4, n_nets=1, seed=0)
         one.W_IH[:] = 0
         one.W_OH[:] = 0
-        one.W_IH[0, :4] = c[k]        # same conserved sums
+        one.W_IH[0, :4] = c[k]  # same conserved sums
         assert E.encoder_separable_share(one) == 1.0
     assert E.encoder_separable_share(BAL(4, 3, 4)) is None
 
@@ -48,14 +49,25 @@ def test_encoder_success_never_exceeds_the_separable_ceiling():
 def test_run_results_have_the_documented_keys():
     run = E.run_experiment("complex", nets=6, epochs=400, progress=False)
     r = run.result
-    for key in ("success_rate", "epochs_median", "mse_F", "mse_B", "pat_succ_F", "pat_succ_B",
-                "bit_succ_F", "bit_succ_B", "thesis", "seconds", "shape"):
+    for key in (
+        "success_rate",
+        "epochs_median",
+        "mse_F",
+        "mse_B",
+        "pat_succ_F",
+        "pat_succ_B",
+        "bit_succ_F",
+        "bit_succ_B",
+        "thesis",
+        "seconds",
+        "shape",
+    ):
         assert key in r
     assert r["shape"] == "16-14-16" and r["pairs"] == 12
-    assert r["pat_succ_F"]["mean"] == 1.0             # the unambiguous direction is learnt
-    assert r["pat_succ_B"]["mean"] < 0.5 < r["bit_succ_B"]["mean"]   # the 1:4 one cannot be
+    assert r["pat_succ_F"]["mean"] == 1.0  # the unambiguous direction is learnt
+    assert r["pat_succ_B"]["mean"] < 0.5 < r["bit_succ_B"]["mean"]  # the 1:4 one cannot be
     assert r["thesis"]["pat_succ_B"] == 0.04
-    assert r["lambda_critical"] == pytest.approx(1.0)        # 8 / (3 + 3 + 2)
+    assert r["lambda_critical"] == pytest.approx(1.0)  # 8 / (3 + 3 + 2)
     assert len(run.curves["epoch"]) == len(run.curves["mse_F"]) > 10
     json.dumps(r)
     g = E.run_experiment("encoder", "generec", nets=10, epochs=300, progress=False).result
@@ -67,8 +79,18 @@ def test_run_results_have_the_documented_keys():
 
 
 def test_cli_experiment_prints_a_table_and_json_last(mns):
-    res = mns("experiment", "bal-encoder", "--nets", "30", "--epochs", "800", "--seed", "3",
-              "--json", "--no-progress")
+    res = mns(
+        "experiment",
+        "bal-encoder",
+        "--nets",
+        "30",
+        "--epochs",
+        "800",
+        "--seed",
+        "3",
+        "--json",
+        "--no-progress",
+    )
     assert res.returncode == 0, res.stderr
     lines = res.stdout.strip().splitlines()
     result = json.loads(lines[-1])
@@ -78,8 +100,24 @@ def test_cli_experiment_prints_a_table_and_json_last(mns):
 
 
 def test_cli_sweep_writes_json_and_png(tmp_path, mns):
-    res = mns("experiment", "lr-sweep", "--task", "encoder", "--lrs", "0.5,1.5", "--nets", "20",
-              "--epochs", "400", "--algo", "bal,generec", "--out", str(tmp_path), "--json", "--no-progress")
+    res = mns(
+        "experiment",
+        "lr-sweep",
+        "--task",
+        "encoder",
+        "--lrs",
+        "0.5,1.5",
+        "--nets",
+        "20",
+        "--epochs",
+        "400",
+        "--algo",
+        "bal,generec",
+        "--out",
+        str(tmp_path),
+        "--json",
+        "--no-progress",
+    )
     assert res.returncode == 0, res.stderr
     sweep = json.loads(res.stdout.strip().splitlines()[-1])
     assert sweep["lrs"] == [0.5, 1.5] and set(sweep["runs"]) == {"bal", "generec"}
@@ -88,14 +126,29 @@ def test_cli_sweep_writes_json_and_png(tmp_path, mns):
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10000
 
 
-@pytest.mark.parametrize("args,message", [
-    (["bal-encoder", "--nets", "0"], "--nets: expected a positive integer"),
-    (["bal-sparse", "--lr", "-1"], "--lr: expected a positive number"),
-    (["bal-encoder", "--algo", "generec", "--lr-hidden", "1"], "--lr-hidden: the two-learning-rate variant"),
-    (["lr-sweep", "--task", "sparse", "--out", "/proc/nope", "--lrs", "0.2"], "--out /proc/nope"),
-    (["lr-sweep", "--task", "sparse", "--out", "x", "--lrs", "a,b"], "--lrs: expected comma-separated"),
-    (["lr-sweep", "--task", "encoder", "--out", "x", "--algo", "bp"], "--algo: expected bal and/or generec"),
-])
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["bal-encoder", "--nets", "0"], "--nets: expected a positive integer"),
+        (["bal-sparse", "--lr", "-1"], "--lr: expected a positive number"),
+        (
+            ["bal-encoder", "--algo", "generec", "--lr-hidden", "1"],
+            "--lr-hidden: the two-learning-rate variant",
+        ),
+        (
+            ["lr-sweep", "--task", "sparse", "--out", "/proc/nope", "--lrs", "0.2"],
+            "--out /proc/nope",
+        ),
+        (
+            ["lr-sweep", "--task", "sparse", "--out", "x", "--lrs", "a,b"],
+            "--lrs: expected comma-separated",
+        ),
+        (
+            ["lr-sweep", "--task", "encoder", "--out", "x", "--algo", "bp"],
+            "--algo: expected bal and/or generec",
+        ),
+    ],
+)
 def test_cli_bad_arguments_fail_in_one_line(mns, args, message):
     res = mns("experiment", *args)
     assert res.returncode == 2

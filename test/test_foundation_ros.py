@@ -1,5 +1,6 @@
 """Real ROS 2 traffic between separate processes for every mns_msgs type, and the
 ``mns topic`` verbs against a publisher in another process."""
+
 from __future__ import annotations
 
 import re
@@ -26,7 +27,9 @@ def wait_for(condition, timeout, node=None):
 
 
 def start_publisher(processes, type_name, topic, rate=20.0):
-    return processes(sys.executable, "-m", "mns_ros.ros.sample_publisher", type_name, topic, str(rate))
+    return processes(
+        sys.executable, "-m", "mns_ros.ros.sample_publisher", type_name, topic, str(rate)
+    )
 
 
 def test_msgs_import_and_constants():
@@ -46,11 +49,13 @@ def test_type_crosses_processes(type_name, processes, ros_node):
 
     topic = "/test/" + type_name.rsplit("/", 1)[1].lower()
     child = start_publisher(processes, type_name, topic)
-    assert wait_for(lambda: ros_node.count_publishers(topic) > 0, DISCOVERY_TIMEOUT_S), \
+    assert wait_for(lambda: ros_node.count_publishers(topic) > 0, DISCOVERY_TIMEOUT_S), (
         "publisher process was not discovered"
+    )
     got = []
-    ros_node.create_subscription(import_type(type_name), topic, got.append,
-                                 subscription_qos(ros_node, topic))
+    ros_node.create_subscription(
+        import_type(type_name), topic, got.append, subscription_qos(ros_node, topic)
+    )
     assert wait_for(lambda: len(got) >= 3, DISCOVERY_TIMEOUT_S, ros_node), "no messages arrived"
     assert child.poll() is None
     assert all(same_message(m, sample_message(type_name)) for m in got)
@@ -67,8 +72,17 @@ def test_mns_topic_echo_once_prints_other_process_message(processes, mns):
     doc = out.stdout
     assert doc.count("---") == 1
     # values of the sample GraspEvent, in ros2cli's YAML layout
-    for line in ("phase: 1", "grasp: 2", "actor: 1", "perspective: 270", "sequence_id: 7",
-                 "steps: 21", "success: true", "  frame_id: world", "    nanosec: 345000000"):
+    for line in (
+        "phase: 1",
+        "grasp: 2",
+        "actor: 1",
+        "perspective: 270",
+        "sequence_id: 7",
+        "steps: 21",
+        "success: true",
+        "  frame_id: world",
+        "    nanosec: 345000000",
+    ):
         assert re.search(rf"^{re.escape(line)}$", doc, re.M), f"missing '{line}' in:\n{doc}"
 
 
@@ -80,13 +94,23 @@ def test_mns_topic_echo_count_and_arrays(processes, mns):
     assert "active: '<sequence type: sequence<uint16>, length: 3>'" in out.stdout
     out = mns("topic", "echo", "/test/echo_code", "--once", "--timeout", "30")
     assert "active:\n- 5\n- 17\n- 200\n" in out.stdout
-    assert "- '...'" in out.stdout   # 256 activations cut at 128
+    assert "- '...'" in out.stdout  # 256 activations cut at 128
 
 
 def test_mns_topic_echo_standard_type(processes, mns, tmp_path):
     """Standard types resolve from the graph too (sensor_msgs/JointState from `mns topic pub`)."""
-    processes(sys.executable, "-m", "mns_ros", "topic", "pub", "/test/joints",
-              "sensor_msgs/msg/JointState", "{name: [shoulder_pitch], position: [0.5]}", "-r", "20")
+    processes(
+        sys.executable,
+        "-m",
+        "mns_ros",
+        "topic",
+        "pub",
+        "/test/joints",
+        "sensor_msgs/msg/JointState",
+        "{name: [shoulder_pitch], position: [0.5]}",
+        "-r",
+        "20",
+    )
     out = mns("topic", "echo", "/test/joints", "--once", "--timeout", "30")
     assert out.returncode == 0, out.stderr
     assert "name:\n- shoulder_pitch\nposition:\n- 0.5\n" in out.stdout
@@ -95,9 +119,12 @@ def test_mns_topic_echo_standard_type(processes, mns, tmp_path):
 def test_mns_topic_list_and_hz(processes, mns):
     start_publisher(processes, "mns_msgs/msg/Recognition", "/test/hz_recognition", rate=20.0)
     deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
-    while True:   # poll: discovery may take a few seconds
+    while True:  # poll: discovery may take a few seconds
         out = mns("topic", "list", "-t", "--spin-time", "0.5")
-        if "/test/hz_recognition [mns_msgs/msg/Recognition]" in out.stdout or time.monotonic() > deadline:
+        if (
+            "/test/hz_recognition [mns_msgs/msg/Recognition]" in out.stdout
+            or time.monotonic() > deadline
+        ):
             break
     assert "/test/hz_recognition [mns_msgs/msg/Recognition]" in out.stdout, out.stdout
     out = mns("topic", "hz", "/test/hz_recognition", "--duration", "3.5", "--timeout", "30")
@@ -115,12 +142,19 @@ def test_bad_invocations_fail_in_one_line(mns):
     assert "Traceback" not in out.stderr
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "/nope" in lines[0], out.stderr
-    for args in (("topic", "echo"), ("topic", "echo", "/x", "--count", "0"), ("nosuchverb",),
-                 ("topic", "echo", "/x", "no_such_pkg/msg/Foo", "--timeout", "1"),
-                 ("topic", "pub", "/x", "std_msgs/msg/String", "{nofield: 1}", "--once")):
+    for args in (
+        ("topic", "echo"),
+        ("topic", "echo", "/x", "--count", "0"),
+        ("nosuchverb",),
+        ("topic", "echo", "/x", "no_such_pkg/msg/Foo", "--timeout", "1"),
+        ("topic", "pub", "/x", "std_msgs/msg/String", "{nofield: 1}", "--once"),
+    ):
         out = mns(*args)
         assert out.returncode == 2, (args, out)
-        assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1, (args, out.stderr)
+        assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1, (
+            args,
+            out.stderr,
+        )
 
 
 def test_help_and_version(mns):

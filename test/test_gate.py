@@ -1,8 +1,8 @@
 """The sequence gate assigns stream inputs to grasp sequences by stamp, whatever order the
 topics deliver them in."""
+
 from __future__ import annotations
 
-import itertools
 import random
 
 import pytest
@@ -31,9 +31,18 @@ def live_steps(actions, seq):
 
 
 def test_in_order_sequence():
-    acts = run(SequenceGate(), [("input", 0, "before"), ("start", 1, 10 * MS), ("input", 10 * MS, "a"),
-                                ("input", 20 * MS, "b"), ("input", 30 * MS, "c"), ("end", 1, 30 * MS, 3),
-                                ("input", 40 * MS, "after")])
+    acts = run(
+        SequenceGate(),
+        [
+            ("input", 0, "before"),
+            ("start", 1, 10 * MS),
+            ("input", 10 * MS, "a"),
+            ("input", 20 * MS, "b"),
+            ("input", 30 * MS, "c"),
+            ("end", 1, 30 * MS, 3),
+            ("input", 40 * MS, "after"),
+        ],
+    )
     assert acts[0] == Reset(1)
     assert steps_of(acts, 1) == ["a", "b", "c"]
     assert live_steps(acts, 1) == ["a", "b", "c"]
@@ -47,13 +56,20 @@ def test_any_interleaving_gives_the_same_steps(seed):
     its own order): the steps and the final are always the same."""
     rng = random.Random(seed)
     inputs = [("input", t * MS, f"x{t}") for t in range(0, 60, 5)]
-    events = [("start", 1, 10 * MS), ("end", 1, 30 * MS, 5), ("start", 2, 40 * MS), ("end", 2, 50 * MS, 3)]
+    events = [
+        ("start", 1, 10 * MS),
+        ("end", 1, 30 * MS, 5),
+        ("start", 2, 40 * MS),
+        ("end", 2, 50 * MS, 3),
+    ]
     merged, i, j = [], 0, 0
     while i < len(inputs) or j < len(events):
         if j >= len(events) or (i < len(inputs) and rng.random() < 0.5):
-            merged.append(inputs[i]); i += 1
+            merged.append(inputs[i])
+            i += 1
         else:
-            merged.append(events[j]); j += 1
+            merged.append(events[j])
+            j += 1
     acts = run(SequenceGate(), merged)
     assert steps_of(acts, 1) == ["x10", "x15", "x20", "x25", "x30"]
     assert steps_of(acts, 2) == ["x40", "x45", "x50"]
@@ -72,8 +88,10 @@ def test_any_interleaving_gives_the_same_steps(seed):
 
 
 def test_lost_input_is_finalised_incomplete_by_a_later_input_or_expiry():
-    acts = run(SequenceGate(), [("start", 1, 0), ("input", 0, "a"), ("end", 1, 20 * MS, 3),
-                                ("input", 30 * MS, "later")])
+    acts = run(
+        SequenceGate(),
+        [("start", 1, 0), ("input", 0, "a"), ("end", 1, 20 * MS, 3), ("input", 30 * MS, "later")],
+    )
     assert acts[-1] == Final(1, 1, False, ("a",))
     gate = SequenceGate()
     run(gate, [("start", 1, 0), ("input", 0, "a"), ("end", 1, 20 * MS, 3)])
@@ -82,15 +100,32 @@ def test_lost_input_is_finalised_incomplete_by_a_later_input_or_expiry():
 
 
 def test_missing_end_is_closed_by_the_next_start():
-    acts = run(SequenceGate(), [("start", 1, 0), ("input", 0, "a"), ("input", 10 * MS, "b"),
-                                ("start", 2, 10 * MS), ("input", 20 * MS, "c"), ("end", 2, 20 * MS, 2)])
+    acts = run(
+        SequenceGate(),
+        [
+            ("start", 1, 0),
+            ("input", 0, "a"),
+            ("input", 10 * MS, "b"),
+            ("start", 2, 10 * MS),
+            ("input", 20 * MS, "c"),
+            ("end", 2, 20 * MS, 2),
+        ],
+    )
     assert steps_of(acts, 1) == ["a"] and steps_of(acts, 2) == ["b", "c"]
 
 
 def test_filter_by_actor():
     gate = SequenceGate(accepts=lambda info, payload: payload[0] == info)
-    acts = run(gate, [("start", 1, 0, "other"), ("input", 0, ("self", 1)), ("input", 0, ("other", 2)),
-                      ("input", 10 * MS, ("other", 3)), ("end", 1, 10 * MS, 2)])
+    acts = run(
+        gate,
+        [
+            ("start", 1, 0, "other"),
+            ("input", 0, ("self", 1)),
+            ("input", 0, ("other", 2)),
+            ("input", 10 * MS, ("other", 3)),
+            ("end", 1, 10 * MS, 2),
+        ],
+    )
     assert steps_of(acts, 1) == [("other", 2), ("other", 3)]
 
 

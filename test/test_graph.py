@@ -5,6 +5,7 @@ dropped and counted while every node keeps running; bal_pf killed mid-grasp is s
 again and the graph carries on; SIGTERM stops every node.
 
 One graph serves the whole module (tests run in file order; the last one stops it)."""
+
 from __future__ import annotations
 
 import copy
@@ -33,8 +34,9 @@ class Up:
     """`mns up` running in the background, its output collected line by line."""
 
     def __init__(self, argv, env=None):
-        self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                     env=env)
+        self.proc = subprocess.Popen(
+            argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
+        )
         self.lines: list[str] = []
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
@@ -59,7 +61,9 @@ class Up:
         """Node name -> the latest pid `mns up` reported for it."""
         out = {}
         for line in self.lines:
-            m = re.match(r"\s+(\w+)\s+pid (\d+)\s", line) or re.search(r"node (\w+) exited .* pid (\d+)", line)
+            m = re.match(r"\s+(\w+)\s+pid (\d+)\s", line) or re.search(
+                r"node (\w+) exited .* pid (\d+)", line
+            )
             if m:
                 out[m[1]] = int(m[2])
         return out
@@ -70,7 +74,7 @@ def alive(pid: int) -> bool:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    try:        # a zombie of ours is dead too
+    try:  # a zombie of ours is dead too
         with open(f"/proc/{pid}/stat") as f:
             return f.read().split(") ")[-1][0] != "Z"
     except OSError:
@@ -81,45 +85,75 @@ def alive(pid: int) -> bool:
 def graph(graph_run, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("graph")
     params = yaml.safe_load(open(default_params_file()))
-    params["/arm_sim"]["ros__parameters"]["real_time_factor"] = 4.0     # 20 ms per 80 ms step
+    params["/arm_sim"]["ros__parameters"]["real_time_factor"] = 4.0  # 20 ms per 80 ms step
     params["/cacla_motor"]["ros__parameters"].update(home_steps=4, hold=0.4)
     params_file = tmp / "mns.yaml"
     params_file.write_text(yaml.safe_dump(params))
     mns = os.path.join(os.path.dirname(sys.executable), "mns")
-    up = Up([mns, "up", "--run", str(graph_run.path), "--params", str(params_file), "--respawn",
-             "--log-dir", str(tmp / "logs")])
+    up = Up(
+        [
+            mns,
+            "up",
+            "--run",
+            str(graph_run.path),
+            "--params",
+            str(params_file),
+            "--respawn",
+            "--log-dir",
+            str(tmp / "logs"),
+        ]
+    )
     ready = up.wait_line(r"all nodes up", 120)
     if not ready:
         up.proc.kill()
-        logs = "\n".join(f"--- {n}\n{open(tmp / 'logs' / n).read()[-1500:]}" for n in os.listdir(tmp / "logs"))
+        logs = "\n".join(
+            f"--- {n}\n{open(tmp / 'logs' / n).read()[-1500:]}" for n in os.listdir(tmp / "logs")
+        )
         pytest.fail("mns up did not bring the graph up:\n" + "\n".join(up.lines) + "\n" + logs)
     up.log_dir = tmp / "logs"
     yield up
-    if up.proc.poll() is None:             # the last test did not get to stop it
+    if up.proc.poll() is None:  # the last test did not get to stop it
         up.proc.send_signal(signal.SIGTERM)
         try:
             up.proc.wait(30)
         except subprocess.TimeoutExpired:
             up.proc.kill()
-    for pid in up.pids().values():         # never leave a node of ours behind
+    for pid in up.pids().values():  # never leave a node of ours behind
         if alive(pid):
             os.kill(pid, signal.SIGKILL)
 
 
 @pytest.fixture
 def client(ros_node, graph_run):
-    c = GraphClient(ros_node, graph_run.encoding().joint_names,
-                    spin_once=lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t))
-    missing = c.wait_connected(30, topics=["/mns/grasp_event", "/stsp/input", "/stsp/code", "/f5/mirror",
-                                           "/stsa/code", "/mns/recognition", "/f5/code", "/joint_states"])
+    c = GraphClient(
+        ros_node,
+        graph_run.encoding().joint_names,
+        spin_once=lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t),
+    )
+    missing = c.wait_connected(
+        30,
+        topics=[
+            "/mns/grasp_event",
+            "/stsp/input",
+            "/stsp/code",
+            "/f5/mirror",
+            "/stsa/code",
+            "/mns/recognition",
+            "/f5/code",
+            "/joint_states",
+        ],
+    )
     assert not missing, f"not connected to the graph: {missing}"
-    missing = c.wait_matched([s.name for s in GRAPH], 30)      # both ways, so no START goes unheard
+    missing = c.wait_matched([s.name for s in GRAPH], 30)  # both ways, so no START goes unheard
     assert not missing, f"the graph is not matched both ways: {missing}"
     return c
 
 
 def logs(graph) -> str:
-    return "\n".join(f"--- {n}\n{open(graph.log_dir / n).read()[-2000:]}" for n in sorted(os.listdir(graph.log_dir)))
+    return "\n".join(
+        f"--- {n}\n{open(graph.log_dir / n).read()[-2000:]}"
+        for n in sorted(os.listdir(graph.log_dir))
+    )
 
 
 def grasp(client, graph, grasp, actor, perspective, need, recognitions=()):
@@ -136,7 +170,15 @@ def ns(stamp) -> int:
 # --------------------------------------------------------------------------- the tests
 def test_observed_grasp_final_mirror_equals_the_offline_pipeline(graph, client, graph_run):
     mind = graph_run.mind()
-    s = grasp(client, graph, SIDE, OTHER, 90, need=("stsp", "mirror", "stsa"), recognitions=("mirror", "stsa"))
+    s = grasp(
+        client,
+        graph,
+        SIDE,
+        OTHER,
+        90,
+        need=("stsp", "mirror", "stsa"),
+        recognitions=("mirror", "stsa"),
+    )
     T = int(s.end.steps)
     visual = s.visual()
     assert T >= 5 and visual.shape == (T, 40)
@@ -160,7 +202,10 @@ def test_observed_grasp_final_mirror_equals_the_offline_pipeline(graph, client, 
     assert set(range(T)) <= set(live_stsp) and set(range(T)) <= set(live_mirror)
     for step, r in enumerate(visual):
         assert list(live_stsp[step].active) == mind.stsp.step(r).tolist()
-        assert list(live_mirror[step].active) == mind.mirror(np.asarray(live_stsp[step].active))[1].tolist()
+        assert (
+            list(live_mirror[step].active)
+            == mind.mirror(np.asarray(live_stsp[step].active))[1].tolist()
+        )
     # stamped with simulation time: the input's, and the final with the END's (last step)
     input_stamps = sorted({ns(m.header.stamp) for m in s.inputs if m.step < T})
     assert [ns(live_mirror[k].header.stamp) for k in range(T)] == input_stamps
@@ -170,14 +215,19 @@ def test_observed_grasp_final_mirror_equals_the_offline_pipeline(graph, client, 
     assert s.codes["f5"] == []
 
 
-def test_own_grasp_is_encoded_by_f5_as_offline_and_seen_from_four_perspectives(graph, client, graph_run):
+def test_own_grasp_is_encoded_by_f5_as_offline_and_seen_from_four_perspectives(
+    graph, client, graph_run
+):
     mind = graph_run.mind()
     s = grasp(client, graph, POWER, SELF, 0, need=("f5", "stsp", "mirror", "expected"))
     T = int(s.end.steps)
     motor = client.motor_sequence(s)
     assert motor.shape == (T, 16)
     assert list(s.final("f5").active) == mind.f5.encode(mind.encoding.motor(motor)).tolist()
-    assert list(s.final("expected").active) == mind.expected_visual(np.asarray(s.final("f5").active))[1].tolist()
+    assert (
+        list(s.final("expected").active)
+        == mind.expected_visual(np.asarray(s.final("f5").active))[1].tolist()
+    )
     # the camera sends every step in all four perspectives (training material for bags)
     for p in (0, 90, 180, 270):
         assert s.visual(p).shape == (T, 40)
@@ -186,10 +236,13 @@ def test_own_grasp_is_encoded_by_f5_as_offline_and_seen_from_four_perspectives(g
     assert list(s.final("mirror").active) == mind.observe(s.visual(0)).mirror.tolist()
 
 
-def diagnostics(ros_node, want: dict[str, set[str]], timeout: float, until=None) -> dict[str, dict[str, str]]:
+def diagnostics(
+    ros_node, want: dict[str, set[str]], timeout: float, until=None
+) -> dict[str, dict[str, str]]:
     """Latest /diagnostics values per node until every node of ``want`` reports its causes
     (or ``until(latest)`` holds)."""
     from diagnostic_msgs.msg import DiagnosticArray
+
     latest: dict[str, dict[str, str]] = {}
 
     def on(msg):
@@ -201,7 +254,9 @@ def diagnostics(ros_node, want: dict[str, set[str]], timeout: float, until=None)
     def complete():
         if until is not None:
             return until(latest)
-        return all(all(f"dropped/{c}" in latest.get(n, {}) for c in causes) for n, causes in want.items())
+        return all(
+            all(f"dropped/{c}" in latest.get(n, {}) for c in causes) for n, causes in want.items()
+        )
 
     while time.monotonic() < deadline and not complete():
         ros_node.executor_for_test.spin_once(timeout_sec=0.05)
@@ -209,7 +264,9 @@ def diagnostics(ros_node, want: dict[str, set[str]], timeout: float, until=None)
     return latest
 
 
-def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(graph, client, ros_node, graph_run):
+def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(
+    graph, client, ros_node, graph_run
+):
     from builtin_interfaces.msg import Time
     from geometry_msgs.msg import Point, PoseStamped
     from mns_msgs.msg import GraspEvent, Keypoints, SparseCode
@@ -218,35 +275,76 @@ def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(graph, c
     from mns_ros.ros.qos import EVENTS, STREAM
 
     names = list(graph_run.encoding().joint_names)
-    js = lambda n, p: JointState(name=n, position=p)                                   # noqa: E731
-    code = lambda area, r, c, active, seq=7: SparseCode(area=area, rows=r, cols=c, k=len(active),  # noqa: E731
-                                                        active=active, sequence_id=seq, step=0)
-    bad = {   # topic -> (type, [messages]) ; every one malformed in a different way
-        "/joint_states": (JointState, [js(names, [0.0] * 15), js(names, [float("nan")] + [0.0] * 15),
-                                       js([f"x{i}" for i in range(16)], [0.0] * 16)]),
+    js = lambda n, p: JointState(name=n, position=p)
+    code = lambda area, r, c, active, seq=7: SparseCode(
+        area=area, rows=r, cols=c, k=len(active), active=active, sequence_id=seq, step=0
+    )
+    bad = {  # topic -> (type, [messages]) ; every one malformed in a different way
+        "/joint_states": (
+            JointState,
+            [
+                js(names, [0.0] * 15),
+                js(names, [float("nan")] + [0.0] * 15),
+                js([f"x{i}" for i in range(16)], [0.0] * 16),
+            ],
+        ),
         "/demonstrator/joint_states": (JointState, [js(names[:3], [0.0] * 3)]),
-        "/arm/command": (JointState, [js(["elbow", "knee"], [0.1, 0.2]), js(["elbow"], [float("inf")]),
-                                      js(["elbow"], [])]),
+        "/arm/command": (
+            JointState,
+            [js(["elbow", "knee"], [0.1, 0.2]), js(["elbow"], [float("inf")]), js(["elbow"], [])],
+        ),
         "/demonstrator/arm/command": (JointState, [js(["tail"], [0.0])]),
-        "/arm/keypoints": (Keypoints, [Keypoints(points=[Point()] * 19),
-                                       Keypoints(points=[Point(x=float("nan"))] * 20)]),
-        "/stsp/input": (Keypoints, [Keypoints(retina=[0.0] * 39), Keypoints(retina=[float("nan")] * 40),
-                                    Keypoints(retina=[3.0] * 40)]),
-        "/stsp/code": (SparseCode, [code("STSp", 16, 16, list(range(15)) + [300]), code("F5", 12, 12, list(range(16))),
-                                    code("STSp", 16, 16, list(range(16)), seq=0)]),
+        "/arm/keypoints": (
+            Keypoints,
+            [Keypoints(points=[Point()] * 19), Keypoints(points=[Point(x=float("nan"))] * 20)],
+        ),
+        "/stsp/input": (
+            Keypoints,
+            [
+                Keypoints(retina=[0.0] * 39),
+                Keypoints(retina=[float("nan")] * 40),
+                Keypoints(retina=[3.0] * 40),
+            ],
+        ),
+        "/stsp/code": (
+            SparseCode,
+            [
+                code("STSp", 16, 16, list(range(15)) + [300]),
+                code("F5", 12, 12, list(range(16))),
+                code("STSp", 16, 16, list(range(16)), seq=0),
+            ],
+        ),
         "/f5/code": (SparseCode, [code("F5", 12, 12, list(range(15)) + [144])]),
-        "/f5/mirror": (SparseCode, [code("F5", 12, 12, list(range(15)) + [200]),
-                                    code("F5", 12, 12, list(range(16)), seq=424_242)]),   # never started
-        "/arm/object_pose": (PoseStamped, [_pose(0.0, w=0.0)]),           # not a rotation
+        "/f5/mirror": (
+            SparseCode,
+            [
+                code("F5", 12, 12, list(range(15)) + [200]),
+                code("F5", 12, 12, list(range(16)), seq=424_242),
+            ],
+        ),  # never started
+        "/arm/object_pose": (PoseStamped, [_pose(0.0, w=0.0)]),  # not a rotation
         "/demonstrator/object_pose": (PoseStamped, [_pose(float("nan"))]),
-        "/mns/grasp_event": (GraspEvent, [GraspEvent(phase=GraspEvent.PHASE_END, sequence_id=424_243, steps=3,
-                                                     header=_header(Time(sec=10_000))),
-                                          GraspEvent(phase=GraspEvent.PHASE_START, perspective=45, sequence_id=5)]),
+        "/mns/grasp_event": (
+            GraspEvent,
+            [
+                GraspEvent(
+                    phase=GraspEvent.PHASE_END,
+                    sequence_id=424_243,
+                    steps=3,
+                    header=_header(Time(sec=10_000)),
+                ),
+                GraspEvent(phase=GraspEvent.PHASE_START, perspective=45, sequence_id=5),
+            ],
+        ),
     }
     publishers = {}
     for topic, (msg_type, _) in bad.items():
-        publishers[topic] = ros_node.create_publisher(msg_type, topic, EVENTS if "event" in topic else STREAM)
-    missing = client.wait_heard(publishers, [s.name for s in GRAPH], 30)    # by every node that takes it
+        publishers[topic] = ros_node.create_publisher(
+            msg_type, topic, EVENTS if "event" in topic else STREAM
+        )
+    missing = client.wait_heard(
+        publishers, [s.name for s in GRAPH], 30
+    )  # by every node that takes it
     assert not missing, f"the bad messages would not reach every node: {missing}"
     for topic, (_, msgs) in bad.items():
         for m in msgs:
@@ -263,7 +361,11 @@ def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(graph, c
     }
     seen = diagnostics(ros_node, want, timeout=30)
     for node, causes in want.items():
-        got = {k.split("/", 1)[1] for k in seen.get(node, {}) if k.startswith("dropped/") and k != "dropped/total"}
+        got = {
+            k.split("/", 1)[1]
+            for k in seen.get(node, {})
+            if k.startswith("dropped/") and k != "dropped/total"
+        }
         assert causes <= got, f"{node}: counted {sorted(got)}, expected at least {sorted(causes)}"
         assert int(seen[node]["dropped/total"]) >= len(causes)
     # every node still runs (none was started again) and the graph still works
@@ -275,6 +377,7 @@ def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(graph, c
 
 def _pose(x: float, w: float = 1.0):
     from geometry_msgs.msg import PoseStamped
+
     msg = PoseStamped()
     msg.pose.position.x = x
     msg.pose.orientation.w = w
@@ -283,10 +386,13 @@ def _pose(x: float, w: float = 1.0):
 
 def _header(stamp):
     from std_msgs.msg import Header
+
     return Header(stamp=stamp)
 
 
-def test_bal_pf_killed_mid_grasp_is_started_again_and_the_graph_carries_on(graph, client, graph_run):
+def test_bal_pf_killed_mid_grasp_is_started_again_and_the_graph_carries_on(
+    graph, client, graph_run
+):
     before = graph.pids()
     seq = client.request(POWER, OTHER, 180, timeout=30)
 
@@ -294,9 +400,13 @@ def test_bal_pf_killed_mid_grasp_is_started_again_and_the_graph_carries_on(graph
         s = client.sequences.get(seq)
         return len(s.codes["mirror"]) if s is not None else 0
 
-    assert client.poll(lambda: mirror_codes() >= 2, GRASP_TIMEOUT), "no mirror activity before the kill"
+    assert client.poll(lambda: mirror_codes() >= 2, GRASP_TIMEOUT), (
+        "no mirror activity before the kill"
+    )
     matched = copy.deepcopy(client.diagnostics)
-    assert {"subscribers_total/stsp/code", "subscribers_total/f5/code"} <= set(matched["stsp"]) | set(matched["f5"])
+    assert {"subscribers_total/stsp/code", "subscribers_total/f5/code"} <= set(
+        matched["stsp"]
+    ) | set(matched["f5"])
     assert "publishers_total/f5/mirror" in matched["stsa"]
     os.kill(before["bal_pf"], signal.SIGKILL)
     m = graph.wait_line(r"node bal_pf exited with status -9; started again: pid (\d+)", 30)
@@ -308,11 +418,15 @@ def test_bal_pf_killed_mid_grasp_is_started_again_and_the_graph_carries_on(graph
     assert client.diagnostics["bal_pf"]["pid"] == m[1]
     # the interrupted grasp runs to its end without bal_pf; the next one is seen in full
     assert client.wait_done(seq, GRASP_TIMEOUT, need=("stsp",)) is not None
-    s = grasp(client, graph, SIDE, OTHER, 0, need=("mirror", "stsa"), recognitions=("mirror", "stsa"))
+    s = grasp(
+        client, graph, SIDE, OTHER, 0, need=("mirror", "stsa"), recognitions=("mirror", "stsa")
+    )
     assert list(s.final("mirror").active) == graph_run.mind().observe(s.visual()).mirror.tolist()
     after = graph.pids()
     assert after["bal_pf"] == int(m[1]) != before["bal_pf"]
-    assert {n: p for n, p in after.items() if n != "bal_pf"} == {n: p for n, p in before.items() if n != "bal_pf"}
+    assert {n: p for n, p in after.items() if n != "bal_pf"} == {
+        n: p for n, p in before.items() if n != "bal_pf"
+    }
     assert all(alive(p) for p in after.values())
 
 

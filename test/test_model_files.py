@@ -1,4 +1,5 @@
 """Model and dataset files: round trip, atomic write, and clear errors on bad files."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,9 +19,17 @@ def small_dataset(n_per_grasp=3, seed=0):
             inst.append(i)
             motor.append(rng.uniform(-1, 1, (t, 16)))
             visual.append(rng.uniform(-1, 1, (4, t, 40)))
-    return GraspDataset(grasp, inst, np.ones(len(grasp), bool), motor, visual,
-                        [f"j{i}" for i in range(16)], np.tile([-1.0, 1.0], (16, 1)),
-                        np.tile([0.0, 320.0], (40, 1)), {"seed": seed})
+    return GraspDataset(
+        grasp,
+        inst,
+        np.ones(len(grasp), bool),
+        motor,
+        visual,
+        [f"j{i}" for i in range(16)],
+        np.tile([-1.0, 1.0], (16, 1)),
+        np.tile([0.0, 320.0], (40, 1)),
+        {"seed": seed},
+    )
 
 
 def test_npz_round_trip_and_kind_checks(tmp_path):
@@ -29,7 +38,7 @@ def test_npz_round_trip_and_kind_checks(tmp_path):
     arrays, meta, version = load_npz(path, "msom", 1, required=("w",))
     assert np.array_equal(arrays["w"], np.arange(6.0).reshape(2, 3))
     assert meta == {"alpha": 0.3} and version == 1
-    assert [p.name for p in tmp_path.iterdir()] == ["m.npz"]   # no temporary left behind
+    assert [p.name for p in tmp_path.iterdir()] == ["m.npz"]  # no temporary left behind
     with pytest.raises(ModelFileError, match="holds a msom, expected a bal"):
         load_npz(path, "bal", 1)
     with pytest.raises(ModelFileError, match="format version 1, this mns_ros reads version 2"):
@@ -73,10 +82,26 @@ def test_dataset_round_trip_and_split(tmp_path):
 def test_dataset_validation_names_the_field():
     ds = small_dataset(1)
     with pytest.raises(ValueError, match="visual sequence 0 has shape"):
-        GraspDataset(ds.grasp, ds.instance, ds.success, ds.motor, [v[:, :-1] for v in ds.visual],
-                     ds.joint_names, ds.joint_range, ds.retina_range)
+        GraspDataset(
+            ds.grasp,
+            ds.instance,
+            ds.success,
+            ds.motor,
+            [v[:, :-1] for v in ds.visual],
+            ds.joint_names,
+            ds.joint_range,
+            ds.retina_range,
+        )
     bad = [m.copy() for m in ds.motor]
     bad[1][0, 0] = np.nan
     with pytest.raises(ValueError, match="sequence 1 holds NaN"):
-        GraspDataset(ds.grasp, ds.instance, ds.success, bad, ds.visual, ds.joint_names,
-                     ds.joint_range, ds.retina_range)
+        GraspDataset(
+            ds.grasp,
+            ds.instance,
+            ds.success,
+            bad,
+            ds.visual,
+            ds.joint_names,
+            ds.joint_range,
+            ds.retina_range,
+        )

@@ -1,5 +1,6 @@
 """BAL (Table 3.2, eq. 3.22-3.23): hand-computed updates, the compiled kernel against a
 numpy transcription, learning a 1:1 association, resuming, files and bad input."""
+
 from __future__ import annotations
 
 import math
@@ -22,7 +23,12 @@ def test_two_hand_computed_steps():
     # update-and-propagate path of the kernel).
     lam = 0.5
     b = BAL(1, 1, 1, n_nets=1, lam=lam, seed=0)
-    w = {"IH": [0.3, -0.2], "HO": [0.5, 0.1], "OH": [-0.4, 0.2], "HI": [0.7, -0.3]}   # [weight, bias]
+    w = {
+        "IH": [0.3, -0.2],
+        "HO": [0.5, 0.1],
+        "OH": [-0.4, 0.2],
+        "HI": [0.7, -0.3],
+    }  # [weight, bias]
     for name, (weight, bias) in w.items():
         getattr(b, f"W_{name}")[0, :, 0] = [weight, bias]
     pairs = [(1.0, 0.0), (0.0, 1.0)]
@@ -32,10 +38,12 @@ def test_two_hand_computed_steps():
         yF = s(HO[0] * hF + HO[1])
         hB = s(OH[0] * y + OH[1])
         xB = s(HI[0] * hB + HI[1])
-        w = {"IH": [IH[0] + lam * x * (hB - hF), IH[1] + lam * (hB - hF)],
-             "HO": [HO[0] + lam * hF * (y - yF), HO[1] + lam * (y - yF)],
-             "OH": [OH[0] + lam * y * (hF - hB), OH[1] + lam * (hF - hB)],
-             "HI": [HI[0] + lam * hB * (x - xB), HI[1] + lam * (x - xB)]}
+        w = {
+            "IH": [IH[0] + lam * x * (hB - hF), IH[1] + lam * (hB - hF)],
+            "HO": [HO[0] + lam * hF * (y - yF), HO[1] + lam * (y - yF)],
+            "OH": [OH[0] + lam * y * (hF - hB), OH[1] + lam * (hF - hB)],
+            "HI": [HI[0] + lam * hB * (x - xB), HI[1] + lam * (x - xB)],
+        }
     b.train(np.array([[1.0], [0.0]]), np.array([[0.0], [1.0]]), 1, progress=False, shuffle=False)
     for name, expected in w.items():
         assert np.allclose(getattr(b, f"W_{name}")[0, :, 0], expected, atol=1e-15), name
@@ -44,13 +52,17 @@ def test_two_hand_computed_steps():
 def test_kernel_matches_numpy_transcription_for_every_net():
     rng = np.random.default_rng(0)
     X = (rng.random((6, 7)) < 0.4).astype(float)
-    Y = rng.random((6, 5))                              # dense targets take the other branches
+    Y = rng.random((6, 5))  # dense targets take the other branches
     b = BAL(7, 4, 5, n_nets=3, lam=0.6, lam_hidden=0.3, seed=2)
     ref = [[getattr(b, n)[k].copy() for n in ("W_IH", "W_HO", "W_OH", "W_HI")] for k in range(3)]
     replay = np.random.default_rng()
     replay.bit_generator.state = b.rng.bit_generator.state
     b.train(X, Y, 4, progress=False)
-    order = replay.permuted(np.tile(np.arange(6), (4 * 3, 1)), axis=1).reshape(4, 3, 6).transpose(1, 0, 2)
+    order = (
+        replay.permuted(np.tile(np.arange(6), (4 * 3, 1)), axis=1)
+        .reshape(4, 3, 6)
+        .transpose(1, 0, 2)
+    )
     for k in range(3):
         for i in order[k].ravel():
             reference_step(*ref[k], X[i], Y[i], 0.3, 0.6)
@@ -68,13 +80,19 @@ def test_learns_a_one_to_one_association_both_ways():
     b = BAL(32, 40, 32, n_nets=6, lam=0.5, seed=1)
     before = b.evaluate(X, Y)
     seen = []
-    hist = b.train(X, Y, 400, progress=False,
-                   callback=lambda e, m: seen.append(e) if e % 100 else
-                   seen.append((e, b.evaluate(X, Y)["mse_F"], m["mse_F"])))
+    hist = b.train(
+        X,
+        Y,
+        400,
+        progress=False,
+        callback=lambda e, m: (
+            seen.append(e) if e % 100 else seen.append((e, b.evaluate(X, Y)["mse_F"], m["mse_F"]))
+        ),
+    )
     after = b.evaluate(X, Y)
     assert [s if isinstance(s, int) else s[0] for s in seen] == list(range(1, 401))
     for e, now, reported in (s for s in seen if not isinstance(s, int)):
-        np.testing.assert_array_equal(now, reported)      # the callback sees its epoch's weights
+        np.testing.assert_array_equal(now, reported)  # the callback sees its epoch's weights
     assert (before["pat_succ_F"] < 0.5).all() and (before["pat_succ_B"] < 0.5).all()
     for key in ("pat_succ_F", "pat_succ_B", "bit_succ_F", "bit_succ_B"):
         assert (after[key] == 1.0).all(), key
@@ -86,7 +104,9 @@ def test_learns_a_one_to_one_association_both_ways():
     _, yF = b.forward(X)
     _, xB = b.backward(Y)
     m_F, m_B = association_measures(yF, Y), association_measures(xB, X)
-    assert np.allclose(m_F["mse"], after["mse_F"]) and np.allclose(m_B["pat_succ"], after["pat_succ_B"])
+    assert np.allclose(m_F["mse"], after["mse_F"]) and np.allclose(
+        m_B["pat_succ"], after["pat_succ_B"]
+    )
     hF1, yF1 = b.forward(X[3])
     assert hF1.shape == (6, 40) and np.allclose(yF1, yF[:, 3])
     one = b.select(2)
@@ -121,7 +141,7 @@ def test_stop_at_success_freezes_converged_nets():
     frozen = [w.copy() for w in (b.W_IH, b.W_HO, b.W_OH, b.W_HI)]
     for k, e in enumerate(conv):
         assert np.isnan(hist["mse_F"][e:, k]).all() and not np.isnan(hist["mse_F"][e - 1, k])
-    b.train(X, Y, 2, progress=False, stop_at_success=True)   # a new call starts afresh
+    b.train(X, Y, 2, progress=False, stop_at_success=True)  # a new call starts afresh
     assert not np.array_equal(frozen[0], b.W_IH)
 
 
@@ -157,6 +177,7 @@ def test_files_and_bad_input(tmp_path):
     path = tmp_path / "b.npz"
     b.save(path)
     from mns_ros.models.io import load_npz, save_npz
+
     arrays, meta, _ = load_npz(path, "bal", 1)
     arrays["W_HO"] = arrays["W_HO"][:, :2]
     save_npz(path, "bal", 1, arrays, meta)
@@ -187,7 +208,7 @@ def test_measuring_every_mth_epoch():
     b = BAL(10, 6, 10, n_nets=2, lam=0.3, seed=0)
     hist = b.train(X, Y, 12, progress=False, measure=5)
     measured = ~np.isnan(hist["mse_F"][:, 0])
-    assert np.flatnonzero(measured).tolist() == [4, 9, 11]      # epochs 5, 10 and the last
-    hist = b.train(X, Y, 4, progress=False, measure=5)           # epochs 13..16 of its life
-    assert np.flatnonzero(~np.isnan(hist["mse_F"][:, 0])).tolist() == [2, 3]   # 15 and the last
+    assert np.flatnonzero(measured).tolist() == [4, 9, 11]  # epochs 5, 10 and the last
+    hist = b.train(X, Y, 4, progress=False, measure=5)  # epochs 13..16 of its life
+    assert np.flatnonzero(~np.isnan(hist["mse_F"][:, 0])).tolist() == [2, 3]  # 15 and the last
     assert "mse_F" not in b.train(X, Y, 1, progress=False, measure=False)

@@ -1,5 +1,6 @@
 """GeneRec (Table 3.1, eq. 3.19): the compiled kernel against a numpy transcription, the
 4-2-4 encoder, files and bad input."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,7 +19,11 @@ def test_kernel_matches_numpy_transcription():
     replay = np.random.default_rng()
     replay.bit_generator.state = g.rng.bit_generator.state
     g.train(X, Y, 3, progress=False)
-    order = replay.permuted(np.tile(np.arange(5), (3 * 2, 1)), axis=1).reshape(3, 2, 5).transpose(1, 0, 2)
+    order = (
+        replay.permuted(np.tile(np.arange(5), (3 * 2, 1)), axis=1)
+        .reshape(3, 2, 5)
+        .transpose(1, 0, 2)
+    )
     for k in range(2):
         for i in order[k].ravel():
             reference_step(*ref[k], X[i], Y[i], 0.7, tol=1e-12, max_rounds=5000)
@@ -55,6 +60,7 @@ def test_files_and_bad_input(tmp_path):
     assert np.array_equal(h.W_ho, g.W_ho) and h.params() == g.params()
     with pytest.raises(ModelFileError, match="holds a generec, expected a bal"):
         from mns_ros.models.bal import BAL
+
         BAL.load(tmp_path / "g.npz")
     with pytest.raises(ValueError, match="x: holds NaN"):
         g.forward(np.array([0.0, np.nan, 1.0]))
@@ -80,5 +86,9 @@ def test_one_hand_computed_step():
     g.W_ih[0] = [[w_ih], [b_h]]
     g.W_ho[0] = [[w_ho], [b_o]]
     g.train(np.array([[x]]), np.array([[t]]), 1, progress=False)
-    assert np.allclose(g.W_ih[0, :, 0], [w_ih + lam * x * (h_plus - h_minus), b_h + lam * (h_plus - h_minus)])
-    assert np.allclose(g.W_ho[0, :, 0], [w_ho + lam * h_minus * (t - o_minus), b_o + lam * (t - o_minus)])
+    assert np.allclose(
+        g.W_ih[0, :, 0], [w_ih + lam * x * (h_plus - h_minus), b_h + lam * (h_plus - h_minus)]
+    )
+    assert np.allclose(
+        g.W_ho[0, :, 0], [w_ho + lam * h_minus * (t - o_minus), b_o + lam * (t - o_minus)]
+    )

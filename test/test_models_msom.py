@@ -1,5 +1,6 @@
 """MSOM (eq. 3.28-3.32): hand-computed updates, the compiled kernel against the numpy
 transcription, online stepping, suffix-sensitive sequence codes, files and bad input."""
+
 from __future__ import annotations
 
 import math
@@ -69,7 +70,7 @@ def test_online_steps_equal_offline_distances_and_leave_weights():
     # reset really restarts the context: the first step after it is context-free (q = 0)
     m.reset()
     first = m.step(seq[0])
-    assert np.allclose(first, 0.7 * ((seq[0] - m.w) ** 2).sum(1) + 0.3 * (m.c ** 2).sum(1))
+    assert np.allclose(first, 0.7 * ((seq[0] - m.w) ** 2).sum(1) + 0.3 * (m.c**2).sum(1))
     assert np.allclose(m.activations(seq), np.exp(-online))
 
 
@@ -104,10 +105,14 @@ def test_responses_separate_sequences_by_their_suffixes():
     # Suffix bias: same ending after different beginnings looks alike; same beginning
     # with different endings does not.
     other_start = rng.uniform(-1, 1, (10, dim))
-    r_same_end = np.linalg.norm(m.response(np.concatenate([reach, endings[0]]))
-                                - m.response(np.concatenate([other_start, endings[0]])))
-    r_same_start = np.linalg.norm(m.response(np.concatenate([reach, endings[0]]))
-                                  - m.response(np.concatenate([reach, endings[1]])))
+    r_same_end = np.linalg.norm(
+        m.response(np.concatenate([reach, endings[0]]))
+        - m.response(np.concatenate([other_start, endings[0]]))
+    )
+    r_same_start = np.linalg.norm(
+        m.response(np.concatenate([reach, endings[0]]))
+        - m.response(np.concatenate([reach, endings[1]]))
+    )
     assert r_same_end < 0.5 * r_same_start
     meas = m.measures(train)
     assert 0 < meas["wd"] <= 1 and 0 < meas["entropy"] <= np.log2(64)
@@ -128,7 +133,7 @@ def test_training_is_deterministic_and_resumes_from_a_file(tmp_path):
     assert loaded.meta == {"area": "F5"}
     assert np.array_equal(loaded.response(seqs[0]), a.response(seqs[0]))
     a.train(seqs, 1, progress=False)
-    loaded.train(seqs, 1, progress=False)      # the generator state travelled in the file
+    loaded.train(seqs, 1, progress=False)  # the generator state travelled in the file
     assert np.array_equal(a.w, loaded.w)
 
 
@@ -140,7 +145,10 @@ def test_damaged_and_foreign_files(tmp_path):
     with pytest.raises(ModelFileError, match="not a readable msom"):
         MSOM.load(path)
     from mns_ros.models.io import save_npz
-    save_npz(path, "msom", 1, {"w": np.zeros((4, 3)), "c": np.zeros((5, 3))}, {"params": m.params()})
+
+    save_npz(
+        path, "msom", 1, {"w": np.zeros((4, 3)), "c": np.zeros((5, 3))}, {"params": m.params()}
+    )
     with pytest.raises(ModelFileError, match="expected \\(4, 3\\)"):
         MSOM.load(path)
     save_npz(path, "bal", 1, {"w": np.zeros(1)})

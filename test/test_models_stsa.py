@@ -1,4 +1,5 @@
 """STSa: SOM with lateral weights (eq. 5.1-5.3): hand-computed updates, the variants, files."""
+
 from __future__ import annotations
 
 import math
@@ -11,7 +12,19 @@ from mns_ros.models.som import STSa
 
 
 def _map(normalize="none", **kw):
-    m = STSa(1, 2, 1, normalize=normalize, alpha=0.5, alpha_lat=0.5, lam=0.2, sigma_start=1.0, sigma_end=1.0, seed=0, **kw)
+    m = STSa(
+        1,
+        2,
+        1,
+        normalize=normalize,
+        alpha=0.5,
+        alpha_lat=0.5,
+        lam=0.2,
+        sigma_start=1.0,
+        sigma_end=1.0,
+        seed=0,
+        **kw,
+    )
     m.w[:] = [[0.0], [1.0]]
     return m
 
@@ -20,10 +33,11 @@ def test_hand_computed_som_and_lateral_updates():
     e = math.exp(-1.0)
     m = _map()
     m.train(np.array([[0.25]]), 1, progress=False)
-    a0, a1 = math.exp(-0.25), math.exp(-0.75)     # a = a^SOM: the lateral weights start at 0
+    a0, a1 = math.exp(-0.25), math.exp(-0.75)  # a = a^SOM: the lateral weights start at 0
     assert np.allclose(m.w[:, 0], [0.5 * 0.25, 1.0 + 0.5 * e * (0.25 - 1.0)])
-    expected = np.array([[0.0, 0.5 * (0.2 * e + 0.8 * a0) * a1],
-                         [0.5 * (0.2 * e + 0.8 * a1) * a0, 0.0]])
+    expected = np.array(
+        [[0.0, 0.5 * (0.2 * e + 0.8 * a0) * a1], [0.5 * (0.2 * e + 0.8 * a1) * a0, 0.0]]
+    )
     assert np.allclose(m.w_lat, expected)
     # eq. 5.1 with one lateral round: a = a^SOM + W^lat a^SOM
     x = np.array([0.6])
@@ -39,8 +53,9 @@ def test_a_b_as_the_winner_activation():
     m = _map(a_b="winner")
     m.train(np.array([[0.25]]), 1, progress=False)
     a0, a1 = math.exp(-0.25), math.exp(-0.75)
-    assert np.allclose(m.w_lat, [[0.0, 0.5 * (0.2 * e + 0.8 * a0) * a1],
-                                 [0.5 * (0.2 * e + 0.8 * a0) * a0, 0.0]])
+    assert np.allclose(
+        m.w_lat, [[0.0, 0.5 * (0.2 * e + 0.8 * a0) * a1], [0.5 * (0.2 * e + 0.8 * a0) * a0, 0.0]]
+    )
 
 
 def _clusters(seed=0):
@@ -55,7 +70,7 @@ def test_as_written_lateral_weights_only_grow_and_sum_normalisation_bounds_them(
     hist = raw.train(X[::8], 2, progress=False)
     assert hist[0]["lat_row_sum"] < hist[1]["lat_row_sum"] and hist[0]["a_max"] < hist[1]["a_max"]
     with pytest.raises(FloatingPointError, match="use normalize='sum'"):
-        raw.train(X, 20, progress=False)     # positive feedback: a grows with w^lat, dw^lat with a
+        raw.train(X, 20, progress=False)  # positive feedback: a grows with w^lat, dw^lat with a
     norm = STSa(4, 4, 12, seed=1)
     hist = norm.train(X, 6, progress=False)
     assert np.allclose(norm.w_lat.sum(axis=1), 1.0) and (np.diag(norm.w_lat) == 0).all()

@@ -1,5 +1,6 @@
 """A small-profile executive module, trained here: its reach network reaches and its arm
 grasps at least sometimes in physics (full success rates come from `mns motor eval`)."""
+
 import numpy as np
 import pytest
 
@@ -15,7 +16,9 @@ from mns_ros.sim.arm import ArmSim
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):
     out = tmp_path_factory.mktemp("motor")
-    summary = train(Profile(reach_episodes=12_000, grasp_episodes=90, seed=3), str(out), progress=False)
+    summary = train(
+        Profile(reach_episodes=12_000, grasp_episodes=90, seed=3), str(out), progress=False
+    )
     return out, summary
 
 
@@ -53,7 +56,9 @@ def test_policy_rejects_bad_input(small):
     policy = load_policy(str(out))
     with pytest.raises(ValueError, match="call begin"):
         policy.step(np.zeros(16))
-    policy.begin(ex.ObjectInfo("power", np.array([-0.27, 0.11, 0.0]), np.array([0.026, 0.05])), ex.HOME)
+    policy.begin(
+        ex.ObjectInfo("power", np.array([-0.27, 0.11, 0.0]), np.array([0.026, 0.05])), ex.HOME
+    )
     with pytest.raises(ValueError, match="16 joint angles"):
         policy.step(np.zeros(7))
     with pytest.raises(ValueError, match="unknown grasp 'pinch'"):

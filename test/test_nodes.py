@@ -2,6 +2,7 @@
 at start-up with one line naming it; the camera projects exactly as the dataset was made;
 commands by joint name; the gate starts a new timeline when time goes back; the motor node
 asks again for a placement left unanswered and reports a grasp it gives up."""
+
 from __future__ import annotations
 
 import shutil
@@ -24,23 +25,52 @@ def node_argv(module: str, *params: str) -> list[str]:
     return argv
 
 
-def test_bad_parameters_and_damaged_runs_stop_a_node_naming_what_is_wrong(graph_run, tmp_path, processes):
+def test_bad_parameters_and_damaged_runs_stop_a_node_naming_what_is_wrong(
+    graph_run, tmp_path, processes
+):
     damaged = tmp_path / "damaged"
     shutil.copytree(graph_run.path, damaged)
     (damaged / "pf_bal.npz").unlink()
     run = f"run_dir:={graph_run.path}"
-    cases = [   # (node, parameters, what stderr must say)
+    cases = [  # (node, parameters, what stderr must say)
         ("msom", ["area:=V1", run], "parameter 'area' = 'V1': allowed one of F5, STSp"),
-        ("msom", ["image_scale:=0", run], "parameter 'image_scale' is out of range: allowed 1 .. 64"),
-        ("msom", ["end_timeout:=fast", run], "parameter 'end_timeout' must be a floating-point number"),
-        ("bal_pf", ["run_dir:=/nonexistent/run"], "parameter 'run_dir' = '/nonexistent/run': no such directory /nonexistent/run; allowed: "),
+        (
+            "msom",
+            ["image_scale:=0", run],
+            "parameter 'image_scale' is out of range: allowed 1 .. 64",
+        ),
+        (
+            "msom",
+            ["end_timeout:=fast", run],
+            "parameter 'end_timeout' must be a floating-point number",
+        ),
+        (
+            "bal_pf",
+            ["run_dir:=/nonexistent/run"],
+            "parameter 'run_dir' = '/nonexistent/run': no such directory /nonexistent/run; allowed: ",
+        ),
         ("bal_pf", [f"run_dir:={damaged}"], "missing pf_bal.npz (the PF BAL net)"),
-        ("arm_sim", ["real_time_factor:=-1.0"], "parameter 'real_time_factor' is out of range: allowed 0.0 .. 1000.0"),
-        ("cacla_motor", ["policy:=/nonexistent/executive.npz", run], "executive policy /nonexistent/executive.npz"),
+        (
+            "arm_sim",
+            ["real_time_factor:=-1.0"],
+            "parameter 'real_time_factor' is out of range: allowed 0.0 .. 1000.0",
+        ),
+        (
+            "cacla_motor",
+            ["policy:=/nonexistent/executive.npz", run],
+            "executive policy /nonexistent/executive.npz",
+        ),
         ("stsa", ["recognize_from:=ears", run], "allowed one of mirror, stsa, both"),
     ]
-    procs = [(c, processes(*node_argv(c[0], *c[1]), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
-             for c in cases]                                  # in parallel: each start imports rclpy
+    procs = [
+        (
+            c,
+            processes(
+                *node_argv(c[0], *c[1]), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+            ),
+        )
+        for c in cases
+    ]  # in parallel: each start imports rclpy
     for (node, params, says), proc in procs:
         try:
             out, err = proc.communicate(timeout=90)
@@ -48,7 +78,11 @@ def test_bad_parameters_and_damaged_runs_stop_a_node_naming_what_is_wrong(graph_
             pytest.fail(f"{node} {params} did not exit after failing to start")
         assert proc.returncode == 2, (node, params, err)
         lines = [line for line in err.splitlines() if line.strip()]
-        assert len(lines) == 1 and "cannot start:" in lines[0] and says in lines[0], (node, params, err)
+        assert len(lines) == 1 and "cannot start:" in lines[0] and says in lines[0], (
+            node,
+            params,
+            err,
+        )
         assert "Traceback" not in err
 
 
@@ -65,11 +99,15 @@ def test_camera_projects_as_the_dataset_was_made(graph_run):
     enc = graph_run.encoding()
     eye, axis, _ = eye_of(ds.meta)
     rng = np.random.default_rng(0)
-    points = np.array([-0.25, 0.1, 0.05]) + rng.normal(0, 0.05, (20, 3))     # arm-like points in view
+    points = np.array([-0.25, 0.1, 0.05]) + rng.normal(0, 0.05, (20, 3))  # arm-like points in view
     views = retina_views(eye, axis, enc, points, 0, 0)
-    expected = to_unit(perspective_pixels(points[None], cam.PinholeCamera.eye()), ds.retina_range)[:, 0]
+    expected = to_unit(perspective_pixels(points[None], cam.PinholeCamera.eye()), ds.retina_range)[
+        :, 0
+    ]
     assert [p for p, _ in views] == [0, 90, 180, 270]
-    assert np.array_equal(np.array([r for _, r in views]), expected)     # the very numbers of a dataset row
+    assert np.array_equal(
+        np.array([r for _, r in views]), expected
+    )  # the very numbers of a dataset row
     # the demonstrator standing at 90 deg shows what the 90 deg rotation of the robot shows
     other = retina_views(eye, axis, enc, cam.rotate_about_workspace(points, 90), 1, 90)
     assert other[0][0] == 90 and np.allclose(other[0][1], expected[1], atol=1e-12)
@@ -82,9 +120,11 @@ def test_commands_by_joint_name():
     names = ["a", "b", "c"]
     q = command_targets(JointState(name=["c", "a"], position=[3.0, 1.0]), names, np.zeros(3))
     assert q.tolist() == [1.0, 0.0, 3.0]
-    for msg, cause in [(JointState(name=["a", "z"], position=[0.0, 0.0]), "unknown_joint_names"),
-                       (JointState(name=["a"], position=[]), "wrong_length"),
-                       (JointState(name=["a"], position=[float("nan")]), "nan")]:
+    for msg, cause in [
+        (JointState(name=["a", "z"], position=[0.0, 0.0]), "unknown_joint_names"),
+        (JointState(name=["a"], position=[]), "wrong_length"),
+        (JointState(name=["a"], position=[float("nan")]), "nan"),
+    ]:
         with pytest.raises(BadMessage) as e:
             command_targets(msg, names, np.zeros(3))
         assert e.value.cause == cause
@@ -103,13 +143,18 @@ def test_gate_clear_starts_a_new_timeline():
 
 
 def test_graph_commands_reject_bad_invocations_in_one_line(mns, tmp_path):
-    for args, says in [(("up", "--run", str(tmp_path / "none")), "not a run directory"),
-                       (("up", "--only", "f5,v1"), "unknown node v1"),
-                       (("demo", "--instances", "-1"), "--instances must be >= 0"),
-                       (("demo", "--run", str(tmp_path / "none")), "not a run directory"),
-                       (("bench", "graph", "--samples", "3"), "--samples must be >= 10")]:
+    for args, says in [
+        (("up", "--run", str(tmp_path / "none")), "not a run directory"),
+        (("up", "--only", "f5,v1"), "unknown node v1"),
+        (("demo", "--instances", "-1"), "--instances must be >= 0"),
+        (("demo", "--run", str(tmp_path / "none")), "not a run directory"),
+        (("bench", "graph", "--samples", "3"), "--samples must be >= 10"),
+    ]:
         out = mns(*args)
-        assert out.returncode == 2 and out.stderr.count("\n") == 1 and says in out.stderr, (args, out.stderr)
+        assert out.returncode == 2 and out.stderr.count("\n") == 1 and says in out.stderr, (
+            args,
+            out.stderr,
+        )
 
 
 def test_arm_sim_clock_follows_the_steps_and_its_services(processes, ros_node):
@@ -122,13 +167,24 @@ def test_arm_sim_clock_follows_the_steps_and_its_services(processes, ros_node):
 
     from mns_ros.ros.qos import STREAM
 
-    processes(sys.executable, "-m", "mns_ros.nodes.arm_sim", "--ros-args", "-p", "start_paused:=true")
-    spin = lambda: ros_node.executor_for_test.spin_once(timeout_sec=0.02)     # noqa: E731
+    processes(
+        sys.executable, "-m", "mns_ros.nodes.arm_sim", "--ros-args", "-p", "start_paused:=true"
+    )
+    spin = lambda: ros_node.executor_for_test.spin_once(timeout_sec=0.02)
     clock, joints = [], []
-    ros_node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec), STREAM)
+    ros_node.create_subscription(
+        Clock, "/clock", lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec), STREAM
+    )
     ros_node.create_subscription(JointState, "/joint_states", lambda m: joints.append(m), STREAM)
-    clients = {n: ros_node.create_client(t, f"/arm_sim/{n}") for n, t in
-               (("step", StepSim), ("reset", Trigger), ("pause", SetBool), ("place_object", PlaceObject))}
+    clients = {
+        n: ros_node.create_client(t, f"/arm_sim/{n}")
+        for n, t in (
+            ("step", StepSim),
+            ("reset", Trigger),
+            ("pause", SetBool),
+            ("place_object", PlaceObject),
+        )
+    }
 
     def spin_until(condition, what: str, timeout: float = 60.0) -> None:
         # by the clock, not by a count of spins: spin_once returns after any one callback
@@ -145,38 +201,53 @@ def test_arm_sim_clock_follows_the_steps_and_its_services(processes, ros_node):
 
     res = call("step", StepSim.Request(steps=5))
     assert res.success and res.sim_time.nanosec == 400_000_000
-    spin_until(lambda: len(clock) >= 5 and len(joints) >= 5, "no /clock and /joint_states of the 5 steps")
-    assert clock[-5:] == [80_000_000 * k for k in range(1, 6)]          # one message per control step
+    spin_until(
+        lambda: len(clock) >= 5 and len(joints) >= 5, "no /clock and /joint_states of the 5 steps"
+    )
+    assert clock[-5:] == [80_000_000 * k for k in range(1, 6)]  # one message per control step
     n = len(clock)
-    settle = time.monotonic() + 0.5                                    # paused: time stands still
+    settle = time.monotonic() + 0.5  # paused: time stands still
     while time.monotonic() < settle:
         spin()
     assert len(clock) == n
-    assert set(joints[-1].name) >= {"shoulder_pitch", "elbow", "pinky"} and len(joints[-1].position) == 16
-    assert not call("place_object", PlaceObject.Request(grasp=0, position=Point(x=0.5, y=0.5))).success
+    assert (
+        set(joints[-1].name) >= {"shoulder_pitch", "elbow", "pinky"}
+        and len(joints[-1].position) == 16
+    )
+    assert not call(
+        "place_object", PlaceObject.Request(grasp=0, position=Point(x=0.5, y=0.5))
+    ).success
     far = call("place_object", PlaceObject.Request(grasp=9))
     assert not far.success and "grasp 9" in far.message
-    ok = call("place_object", PlaceObject.Request(grasp=2, actor=1, perspective=90, position=Point(x=-0.27, y=0.11)))
+    ok = call(
+        "place_object",
+        PlaceObject.Request(grasp=2, actor=1, perspective=90, position=Point(x=-0.27, y=0.11)),
+    )
     assert ok.success, ok.message
     assert call("pause", SetBool.Request(data=False)).success
-    assert not call("step", StepSim.Request(steps=1)).success                # running: pause first
+    assert not call("step", StepSim.Request(steps=1)).success  # running: pause first
     assert call("reset", Trigger.Request()).success
     assert call("pause", SetBool.Request(data=True)).success
-    spin_until(lambda: 0 in clock[n:], "no /clock of zero after ~/reset")   # reset: back to zero
+    spin_until(lambda: 0 in clock[n:], "no /clock of zero after ~/reset")  # reset: back to zero
 
 
 def graph_client(graph_run, ros_node):
     """A GraphClient on the test's node, spun by the test's executor."""
     from mns_ros.ros.graph_client import GraphClient
 
-    return GraphClient(ros_node, graph_run.encoding().joint_names,
-                       spin_once=lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t))
+    return GraphClient(
+        ros_node,
+        graph_run.encoding().joint_names,
+        spin_once=lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t),
+    )
 
 
 def arm_and_motor(graph_run, processes, ros_node, *motor_params: str):
     """arm_sim at 4x real time and cacla_motor with ``motor_params``; a GraphClient on them."""
     processes(*node_argv("arm_sim", "real_time_factor:=4.0"))
-    processes(*node_argv("cacla_motor", f"run_dir:={graph_run.path}", "home_steps:=2", *motor_params))
+    processes(
+        *node_argv("cacla_motor", f"run_dir:={graph_run.path}", "home_steps:=2", *motor_params)
+    )
     client = graph_client(graph_run, ros_node)
     assert not client.wait_connected(60, topics=["/mns/grasp_event", "/joint_states"])
     assert not client.wait_matched(["arm_sim", "cacla_motor"], 60)
@@ -191,19 +262,30 @@ def test_without_the_simulator_a_grasp_request_is_refused_naming_it(graph_run, p
     assert client.wait_for_motor(60)
     with pytest.raises(RuntimeError) as refused:
         client.request(0, 0, timeout=1.0)
-    assert str(refused.value) == ("cacla_motor refused the grasp: no joint states of the robot yet on "
-                                  "joint_states (is arm_sim running?)")
+    assert str(refused.value) == (
+        "cacla_motor refused the grasp: no joint states of the robot yet on "
+        "joint_states (is arm_sim running?)"
+    )
 
 
-def test_a_grasp_the_motor_node_gives_up_is_reported_with_its_reason(graph_run, processes, ros_node):
+def test_a_grasp_the_motor_node_gives_up_is_reported_with_its_reason(
+    graph_run, processes, ros_node
+):
     """Without the simulator's PlaceObject service the motor node abandons the grasp; the
     GraphClient (as mns demo) hears why on /rosout instead of waiting for a RESULT."""
-    client = arm_and_motor(graph_run, processes, ros_node,
-                           "place_object_service:=/nowhere/place_object", "service_timeout:=0.5")
-    seq = client.request(0, 0, timeout=60)       # asked again until cacla_motor has joint states
+    client = arm_and_motor(
+        graph_run,
+        processes,
+        ros_node,
+        "place_object_service:=/nowhere/place_object",
+        "service_timeout:=0.5",
+    )
+    seq = client.request(0, 0, timeout=60)  # asked again until cacla_motor has joint states
     assert client.wait_done(seq, 60) is None
-    assert client.abandoned.get(seq) == "no /nowhere/place_object service (is arm_sim running?)", client.abandoned
-    assert seq not in client.sequences or client.sequences[seq].start is None     # no START went out
+    assert client.abandoned.get(seq) == "no /nowhere/place_object service (is arm_sim running?)", (
+        client.abandoned
+    )
+    assert seq not in client.sequences or client.sequences[seq].start is None  # no START went out
 
 
 def test_an_unanswered_placement_is_asked_again(graph_run, processes, ros_node):
@@ -220,7 +302,7 @@ def test_an_unanswered_placement_is_asked_again(graph_run, processes, ros_node):
     async def place(request, response):
         requests.append(request)
         if len(requests) == 1:
-            await first_may_answer            # the first reply is held back ...
+            await first_may_answer  # the first reply is held back ...
         elif not first_may_answer.done():
             first_may_answer.set_result(True)  # ... until the request came again
         response.success, response.message = True, "placed (test server)"
@@ -228,11 +310,21 @@ def test_an_unanswered_placement_is_asked_again(graph_run, processes, ros_node):
 
     # reentrant: the held-back first request must not keep the second (or anything else
     # of this node) from being served
-    ros_node.create_service(PlaceObject, "/test/place_object", place, callback_group=ReentrantCallbackGroup())
-    client = arm_and_motor(graph_run, processes, ros_node, "place_object_service:=/test/place_object",
-                           "service_retry:=0.5", "service_timeout:=3.0")
+    ros_node.create_service(
+        PlaceObject, "/test/place_object", place, callback_group=ReentrantCallbackGroup()
+    )
+    client = arm_and_motor(
+        graph_run,
+        processes,
+        ros_node,
+        "place_object_service:=/test/place_object",
+        "service_retry:=0.5",
+        "service_timeout:=3.0",
+    )
     seq = client.request(2, 0, timeout=60)
     assert client.wait_done(seq, 60) is None
     assert len(requests) >= 2 and all(r.grasp == 2 for r in requests)
-    assert requests[0].position.x == requests[1].position.x and list(requests[0].size) == list(requests[1].size)
+    assert requests[0].position.x == requests[1].position.x and list(requests[0].size) == list(
+        requests[1].size
+    )
     assert client.abandoned.get(seq) == "no pose of the placed object on arm/object_pose within 3 s"

@@ -1,9 +1,11 @@
 """The inference path the live nodes share with the offline pipeline: step by step equals
 whole sequences, exactly; the read-out rules; the encoding; parts that do not fit."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_pipeline_run import train_tiny
 
 from mns_ros.data.dataset import PERSPECTIVES
 from mns_ros.data.synthetic import JOINT_RANGE, synthetic_dataset
@@ -11,7 +13,6 @@ from mns_ros.models.kwta import kwta_indices
 from mns_ros.pipeline.evaluate import Codes
 from mns_ros.pipeline.inference import AreaCoder, Encoding, Readout
 from mns_ros.pipeline.rundir import RunDir
-from test_pipeline_run import train_tiny
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +24,7 @@ def test_live_steps_give_exactly_the_offline_sequence_codes(run):
     """What the STSp, bal_pf and stsa nodes do message by message - reset at START, one
     step per retina vector, mirror and STSa of every code - ends in exactly the codes the
     offline pipeline computes for the whole sequence (and wrote into metrics.json)."""
-    mind = RunDir(run.path).mind()           # a fresh load, as a node does
+    mind = RunDir(run.path).mind()  # a fresh load, as a node does
     offline = Codes(run.mind(), run.dataset())
     ds = run.dataset()
     for i, p, seq in ds.visual_sequences():
@@ -39,7 +40,9 @@ def test_live_steps_give_exactly_the_offline_sequence_codes(run):
         np.testing.assert_array_equal(stsa, offline.stsa[i, k])
         # the batch kernel's distances give the same code under the run's response rule
         D = mind.stsp.msom.distances(seq)
-        np.testing.assert_array_equal(stsp, kwta_indices(response_of(D, mind.stsp.response), mind.stsp.k))
+        np.testing.assert_array_equal(
+            stsp, kwta_indices(response_of(D, mind.stsp.response), mind.stsp.k)
+        )
         obs = mind.observe(seq)
         np.testing.assert_array_equal(obs.mirror, mirror)
         assert obs.grasp_mirror == mind.readout.from_mirror(mirror)[0]
@@ -49,7 +52,9 @@ def test_live_steps_give_exactly_the_offline_sequence_codes(run):
             code = mind.f5.step(s)
         np.testing.assert_array_equal(code, offline.motor[i])
         D = mind.f5.msom.distances(m)
-        np.testing.assert_array_equal(code, kwta_indices(response_of(D, mind.f5.response), mind.f5.k))
+        np.testing.assert_array_equal(
+            code, kwta_indices(response_of(D, mind.f5.response), mind.f5.k)
+        )
 
 
 def response_of(D, rule):
@@ -68,7 +73,7 @@ def test_sequence_response_rules(run, rule):
     coder.reset()
     for t, s in enumerate(seq):
         code = coder.step(s)
-        want = D[t] if rule == "last" else D[:t + 1].min(axis=0)
+        want = D[t] if rule == "last" else D[: t + 1].min(axis=0)
         np.testing.assert_array_equal(coder.distances, want)
         np.testing.assert_array_equal(code, kwta_indices(want, 16))
     np.testing.assert_array_equal(coder.encode(seq), code)
@@ -101,8 +106,8 @@ def test_readout_rules():
     hits_p = np.zeros((4, 4))
     hits_p[0] = [1, 1, 1, 1]
     r = Readout(codes, [0, 1, 2], hits_g, hits_p)
-    g, s = r.from_mirror([1, 2, 3])                   # 2 units with type 0, 2 with type 1
-    assert g == 0 and np.allclose(s, [0.5, 0.5, 0.0])   # a tie goes to the lower type
+    g, s = r.from_mirror([1, 2, 3])  # 2 units with type 0, 2 with type 1
+    assert g == 0 and np.allclose(s, [0.5, 0.5, 0.0])  # a tie goes to the lower type
     g, s = r.from_mirror([3, 4, 7])
     assert g == 1 and np.allclose(s, [0.0, 2 / 3, 1 / 3])
     g, s = r.from_mirror([])
@@ -124,6 +129,6 @@ def test_encoding_matches_the_dataset_rescaling():
     rr = ds.retina_range
     px = (ds.visual[0][2].astype(np.float64) + 1) / 2 * (rr[:, 1] - rr[:, 0]) + rr[:, 0]
     np.testing.assert_allclose(enc.retina(px), ds.visual[0][2], atol=1e-6)
-    assert enc.motor(np.full(16, 100.0)).max() == 1.0           # clipped like the nodes do
+    assert enc.motor(np.full(16, 100.0)).max() == 1.0  # clipped like the nodes do
     with pytest.raises(ValueError, match="low < high"):
         Encoding(ds.joint_names, np.tile([1.0, 0.0], (16, 1)), rr)

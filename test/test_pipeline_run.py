@@ -1,6 +1,7 @@
 """The offline pipeline end to end on a tiny SYNTHETIC dataset: the run directory, the JSON
 shape of the issue, the held-out split, determinism, files that load in a fresh process,
 the report, and damaged or incomplete run directories reported clearly."""
+
 from __future__ import annotations
 
 import json
@@ -18,10 +19,22 @@ from mns_ros.pipeline.evaluate import Codes
 from mns_ros.pipeline.rundir import FILES, RunDir, RunDirError
 from mns_ros.pipeline.train import train_run
 
-TINY = ["f5.epochs=30", "stsp.epochs=30", "bal.nets=2", "bal.phase1_epochs=800", "bal.phase2_epochs=200",
-        "bal.measure_every=100", "stsa.epochs=8",
-        # the thesis's map sizes (Table 5.2), smaller than quick's: the tests stay fast
-        "f5.rows=12", "f5.cols=12", "f5.sigma_start=6", "stsp.rows=16", "stsp.cols=16", "stsp.sigma_start=8"]
+TINY = [
+    "f5.epochs=30",
+    "stsp.epochs=30",
+    "bal.nets=2",
+    "bal.phase1_epochs=800",
+    "bal.phase2_epochs=200",
+    "bal.measure_every=100",
+    "stsa.epochs=8",
+    # the thesis's map sizes (Table 5.2), smaller than quick's: the tests stay fast
+    "f5.rows=12",
+    "f5.cols=12",
+    "f5.sigma_start=6",
+    "stsp.rows=16",
+    "stsp.cols=16",
+    "stsp.sigma_start=8",
+]
 
 
 def tiny_params(*extra):
@@ -30,8 +43,17 @@ def tiny_params(*extra):
 
 def train_tiny(out, seed=1, report=False, ds=None, *extra):
     ds = ds if ds is not None else synthetic_dataset(6, seed=0, spread=2.0)
-    return train_run(ds, out, tiny_params(*extra), seed, command="pytest", source={"kind": "synthetic"},
-                     profile="quick", progress=False, report=report)
+    return train_run(
+        ds,
+        out,
+        tiny_params(*extra),
+        seed,
+        command="pytest",
+        source={"kind": "synthetic"},
+        profile="quick",
+        progress=False,
+        report=report,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +74,7 @@ def test_run_directory_holds_every_file_and_validates(run):
     ds = run.dataset()
     assert enc.joint_names == ds.joint_names and np.array_equal(enc.retina_range, ds.retina_range)
     assert run.k("F5") == 16 and run.k("STSp") == 16 and run.k("STSa") == 16
-    assert run.pf().n_nets == 1                     # one live net ships, not all of them
+    assert run.pf().n_nets == 1  # one live net ships, not all of them
     assert sum(os.path.getsize(run.file(n)) for n in FILES) < 8e6
 
 
@@ -100,8 +122,13 @@ def test_what_was_learned_matters(run):
     # without error in both directions, and phase 2 in the visual -> motor direction
     rows = run.curves()["__meta__"]["bal_rows"]
     c = Codes(run.mind(), run.dataset())
-    assert len({tuple(x) for x in c.motor[rows]}) == len(rows) == m["bal"]["train_instances"]["phase1"]
-    assert m["bal"]["phase1"]["F"]["pat_succ"]["mean"] == 1.0 and m["bal"]["phase1"]["B"]["pat_succ"]["mean"] == 1.0
+    assert (
+        len({tuple(x) for x in c.motor[rows]}) == len(rows) == m["bal"]["train_instances"]["phase1"]
+    )
+    assert (
+        m["bal"]["phase1"]["F"]["pat_succ"]["mean"] == 1.0
+        and m["bal"]["phase1"]["B"]["pat_succ"]["mean"] == 1.0
+    )
     assert m["bal"]["phase2"]["B"]["pat_succ"]["mean"] >= 0.9
     # STSp is view-dependent (thesis 5.3.1): views of one grasp from the same perspective
     # share far more code units than views from other perspectives
@@ -121,14 +148,18 @@ def test_what_was_learned_matters(run):
 
 def test_same_seed_same_metrics_other_seed_other_split(run, tmp_path):
     again = train_tiny(tmp_path / "again")
-    assert json.loads(again.file("metrics.json").read_text()) == json.loads(run.file("metrics.json").read_text())
+    assert json.loads(again.file("metrics.json").read_text()) == json.loads(
+        run.file("metrics.json").read_text()
+    )
     other = train_tiny(tmp_path / "other", 2)
     assert other.split()[1].tolist() != run.split()[1].tolist() or other.metrics() != run.metrics()
 
 
 def test_models_load_and_evaluate_the_same_in_a_fresh_process(run):
     exe = os.path.join(os.path.dirname(sys.executable), "mns")
-    proc = subprocess.run([exe, "evaluate", str(run.path), "--json"], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [exe, "evaluate", str(run.path), "--json"], capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 0, proc.stderr
     fresh = json.loads(proc.stdout)
     saved = run.metrics()
@@ -138,12 +169,19 @@ def test_models_load_and_evaluate_the_same_in_a_fresh_process(run):
 
 def test_report_figures_and_summary(run):
     rep = run.report_dir
-    for name in ("fig5_12_winner_hits.png", "fig5_14_codes.png", "fig5_18_bal_phase1.png",
-                 "fig5_19_bal_curves.png", "fig5_20_bal_phase2.png", "fig5_21_stsa.png", "mirror_heldout.png"):
+    for name in (
+        "fig5_12_winner_hits.png",
+        "fig5_14_codes.png",
+        "fig5_18_bal_phase1.png",
+        "fig5_19_bal_curves.png",
+        "fig5_20_bal_phase2.png",
+        "fig5_21_stsa.png",
+        "mirror_heldout.png",
+    ):
         data = (rep / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
     text = (rep / "summary.md").read_text()
-    assert "0.502 ± 0.023" in text and "Synthetic data" in text       # beside Table 5.3
+    assert "0.502 ± 0.023" in text and "Synthetic data" in text  # beside Table 5.3
     assert f"{run.metrics()['bal']['phase2']['B']['pat_succ']['mean']:.3f}" in text
 
 
@@ -154,7 +192,9 @@ def copy(run, tmp_path):
     return RunDir(dst)
 
 
-@pytest.mark.parametrize("name", ["pf_bal.npz", "f5_msom.npz", "encoding.json", "readout.npz", "dataset.npz"])
+@pytest.mark.parametrize(
+    "name", ["pf_bal.npz", "f5_msom.npz", "encoding.json", "readout.npz", "dataset.npz"]
+)
 def test_missing_file_is_named(copy, name):
     copy.file(name).unlink()
     with pytest.raises(RunDirError, match=f"missing {name}"):
@@ -166,7 +206,7 @@ def test_damaged_files_are_named(copy):
     copy.file("stsp_msom.npz").write_bytes(b"garbage")
     with pytest.raises(RunDirError, match="stsp_msom.npz .* changed or damaged since training"):
         copy.validate()
-    with pytest.raises(RunDirError, match="damaged stsp_msom.npz"):      # what a loader says
+    with pytest.raises(RunDirError, match="damaged stsp_msom.npz"):  # what a loader says
         copy.stsp()
     copy.file("stsp_msom.npz").write_bytes(good)
     m = copy.metrics()

@@ -1,5 +1,6 @@
 """The demonstrator replays the policy in its own frame; what the robot's eye sees of it
 is the thesis's turned-and-projected self trajectory."""
+
 import numpy as np
 import pytest
 
@@ -26,7 +27,7 @@ def test_demonstrator_frame_and_objects():
     sim.set_perspective(180)
     H = sim.actor_frame("other")
     c = np.array([*tasks.WORKSPACE_CENTRE, 0.0])
-    np.testing.assert_allclose(H[:3, 3], 2 * c, atol=1e-12)        # opposite the robot
+    np.testing.assert_allclose(H[:3, 3], 2 * c, atol=1e-12)  # opposite the robot
     st = sim.place_object("precision", (-0.25, 0.1), (0.015,), actor="other")
     p_local, _ = sim.object_in_actor_frame("other")
     np.testing.assert_allclose(p_local[:2], (-0.25, 0.1), atol=1e-9)

@@ -1,12 +1,13 @@
 """The MJCF arm against the iKin DH tables, the right-eye projection against a hand-computed
 case and MuJoCo's own renderer, and the perspective rotation."""
+
 import numpy as np
 import pytest
 
+from mns_ros.data.dataset import to_unit
 from mns_ros.sim import kinematics as kin
 from mns_ros.sim import model as mdl
 from mns_ros.sim.arm import ArmSim
-from mns_ros.data.dataset import to_unit
 from mns_ros.sim.camera import PinholeCamera, retina_range, rotate_about_workspace
 from mns_ros.sim.tasks import WORKSPACE_CENTRE
 
@@ -20,10 +21,18 @@ def sim():
 
 def dh_reference(q):
     """Independent DH product for the arm: root -> H0 -> torso at 0 -> 7 links."""
+
     def link(a, d, alpha, theta):
         ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
-        return np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st],
-                         [0, sa, ca, d], [0, 0, 0, 1]])
+        return np.array(
+            [
+                [ct, -st * ca, st * sa, a * ct],
+                [st, ct * ca, -ct * sa, a * st],
+                [0, sa, ca, d],
+                [0, 0, 0, 1],
+            ]
+        )
+
     H = kin.H0_ROOT.copy()
     for a, d, alpha, off in kin.TORSO_DH:
         H = H @ link(a, d, alpha, off)
@@ -50,15 +59,15 @@ def test_forward_kinematics_matches_dh_table_at_random_poses(sim):
 
 def test_zero_posture_is_the_documented_hanging_arm():
     f = kin.arm_frames(np.zeros(7))
-    np.testing.assert_allclose(f[1, :3, 3], [-0.0108, 0.1101, 0.1753], atol=2e-4)   # shoulder
-    assert f[-1, 2, 3] < f[1, 2, 3] - 0.25                                            # hand below
+    np.testing.assert_allclose(f[1, :3, 3], [-0.0108, 0.1101, 0.1753], atol=2e-4)  # shoulder
+    assert f[-1, 2, 3] < f[1, 2, 3] - 0.25  # hand below
 
 
 def test_finger_couplings_follow_the_motor(sim):
     q = np.zeros(16)
     q[:7] = np.radians([-30, 40, 20, 70, 0, -20, 0])
-    q[12] = np.radians(80)      # index distal: two phalanges at 40 deg each
-    q[15] = np.radians(90)      # pinky: six phalanges at 30 deg each
+    q[12] = np.radians(80)  # index distal: two phalanges at 40 deg each
+    q[15] = np.radians(90)  # pinky: six phalanges at 30 deg each
     sim.reset(q)
     sim.set_targets(q)
     sim.step(5)
@@ -91,7 +100,7 @@ def test_projection_matches_a_rendered_marker(sim):
     sim.place_object("precision", (-0.26, 0.10), (0.015,))
     try:
         img = sim.render("eye")
-    except Exception as exc:  # noqa: BLE001 - no GL on this machine
+    except Exception as exc:
         pytest.skip(f"offscreen rendering unavailable: {exc}")
     blue = (img[..., 2] > 150) & (img[..., 0] < 120) & (img[..., 1] < 150)
     ys, xs = np.nonzero(blue)
@@ -104,7 +113,7 @@ def test_projection_matches_a_rendered_marker(sim):
 def test_perspective_rotation_about_the_workspace_axis():
     c = np.array([*WORKSPACE_CENTRE, 0.3])
     p = c + np.array([0.1, 0.0, -0.2])
-    np.testing.assert_allclose(rotate_about_workspace(c, 90), c)            # on the axis
+    np.testing.assert_allclose(rotate_about_workspace(c, 90), c)  # on the axis
     np.testing.assert_allclose(rotate_about_workspace(p, 180), c + [-0.1, 0.0, -0.2], atol=1e-12)
     np.testing.assert_allclose(rotate_about_workspace(p, 90), c + [0.0, 0.1, -0.2], atol=1e-12)
     q = p
@@ -119,5 +128,5 @@ def test_retina_rescaling_is_fixed_and_bounded():
     rr = retina_range(px)
     v = to_unit(px, rr)
     assert v.min() >= -1 and v.max() <= 1 and v.min() < -0.8 and v.max() > 0.8
-    assert (to_unit(px + 1000, rr) == 1.0).all()          # out of range clips, never grows
-    assert v.dtype == np.float32                            # as a dataset stores it
+    assert (to_unit(px + 1000, rr) == 1.0).all()  # out of range clips, never grows
+    assert v.dtype == np.float32  # as a dataset stores it

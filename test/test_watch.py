@@ -1,4 +1,5 @@
 """`mns watch` draws a code published by another process as its map grid."""
+
 from __future__ import annotations
 
 import sys
@@ -11,7 +12,9 @@ def test_render_grid_marks_active_units_row_major():
 
 
 def test_watch_shows_another_process_code(processes, mns):
-    processes(sys.executable, "-m", "mns_ros.ros.sample_publisher", "mns_msgs/msg/SparseCode", "/f5/code")
+    processes(
+        sys.executable, "-m", "mns_ros.ros.sample_publisher", "mns_msgs/msg/SparseCode", "/f5/code"
+    )
     out = mns("watch", "f5", "--count", "1", "--timeout", "30")
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()

@@ -13,16 +13,47 @@ Public API (rclpy is imported only by what needs it):
 - :func:`recover_bag`: a finished copy of an unfinished or damaged bag;
 - :class:`TypeRegistry` / :func:`registry`: message definitions and RIHS01 hashes.
 """
+
 from .dataset import dataset_from_bags
 from .grasps import GRASP_EVENT_TOPIC, Grasp, GraspSequence, grasp_sequences, grasps
 from .player import Player, play
-from .reader import Bag, BagError, BagMessage, RawMessage, TopicInfo, open_bag, read_messages, read_raw
+from .reader import (
+    Bag,
+    BagError,
+    BagMessage,
+    RawMessage,
+    TopicInfo,
+    open_bag,
+    read_messages,
+    read_raw,
+)
 from .recorder import Recorder, RecordError, record
 from .recover import recover_bag
 from .types import TypeRegistry, registry
 from .writer import BagWriter
 
-__all__ = ["Bag", "BagError", "BagMessage", "BagWriter", "GRASP_EVENT_TOPIC", "Grasp",
-           "GraspSequence", "Player", "RawMessage", "RecordError", "Recorder", "TopicInfo",
-           "TypeRegistry", "dataset_from_bags", "grasp_sequences", "grasps", "open_bag", "play",
-           "read_messages", "read_raw", "record", "recover_bag", "registry"]
+__all__ = [
+    "Bag",
+    "BagError",
+    "BagMessage",
+    "BagWriter",
+    "GRASP_EVENT_TOPIC",
+    "Grasp",
+    "GraspSequence",
+    "Player",
+    "RawMessage",
+    "RecordError",
+    "Recorder",
+    "TopicInfo",
+    "TypeRegistry",
+    "dataset_from_bags",
+    "grasp_sequences",
+    "grasps",
+    "open_bag",
+    "play",
+    "read_messages",
+    "read_raw",
+    "record",
+    "recover_bag",
+    "registry",
+]

@@ -11,10 +11,11 @@ Per complete grasp (START..END of one sequence_id, :mod:`mns_ros.bags.grasps`):
   (both carry simulation time), its positions in ``joint_names`` order, mapped linearly
   from ``joint_range`` to [-1, 1] and clipped (``to_unit``), as the live F5 node maps them.
 A grasp whose visual steps or perspectives are incomplete raises ValueError naming it."""
+
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -42,8 +43,10 @@ class JointTrack:
             if cols is None:
                 missing = [j for j in joint_names if j not in names]
                 if missing:
-                    raise ValueError(f"bag '{bag.path}': a {topic} message at {m.timestamp} ns lacks "
-                                     f"joint(s) {', '.join(missing)}")
+                    raise ValueError(
+                        f"bag '{bag.path}': a {topic} message at {m.timestamp} ns lacks "
+                        f"joint(s) {', '.join(missing)}"
+                    )
                 cols = index[names] = [names.index(j) for j in joint_names]
             stamps.append(_stamp_ns(m.message.header))
             rows.append(np.asarray(m.message.position, dtype=np.float64)[cols])
@@ -53,8 +56,10 @@ class JointTrack:
         self.stamps = np.asarray(stamps, dtype=np.int64)[order]
         self.positions = np.asarray(rows)[order]
         if not self.stamps.any():
-            raise ValueError(f"bag '{bag.path}': the header stamps of {topic} are all zero; "
-                             "motor rows are matched to steps by stamp")
+            raise ValueError(
+                f"bag '{bag.path}': the header stamps of {topic} are all zero; "
+                "motor rows are matched to steps by stamp"
+            )
 
     def at(self, stamps_ns: np.ndarray) -> np.ndarray:
         """Positions in force at each stamp (the last state stamped at or before it)."""
@@ -73,11 +78,15 @@ def visual_rows(seq: GraspSequence, topic: str = VISUAL_TOPIC) -> tuple[np.ndarr
         kp = m.message
         p = int(kp.perspective)
         if p not in by_view:
-            raise ValueError(f"grasp {g.sequence_id}: a Keypoints message with perspective {p} "
-                             f"(expected one of {PERSPECTIVES})")
+            raise ValueError(
+                f"grasp {g.sequence_id}: a Keypoints message with perspective {p} "
+                f"(expected one of {PERSPECTIVES})"
+            )
         if len(kp.retina) != N_RETINA:
-            raise ValueError(f"grasp {g.sequence_id}: Keypoints step {kp.step} at {p} deg has "
-                             f"{len(kp.retina)} retina values, expected {N_RETINA}")
+            raise ValueError(
+                f"grasp {g.sequence_id}: Keypoints step {kp.step} at {p} deg has "
+                f"{len(kp.retina)} retina values, expected {N_RETINA}"
+            )
         by_view[p][int(kp.step)] = (_stamp_ns(kp.header), list(kp.retina))
     seen = max((max(v) + 1 for v in by_view.values() if v), default=0)
     steps = g.steps or seen
@@ -87,17 +96,27 @@ def visual_rows(seq: GraspSequence, topic: str = VISUAL_TOPIC) -> tuple[np.ndarr
         missing = sorted(set(range(steps)) - set(rows))
         if missing:
             shown = ", ".join(map(str, missing[:8])) + (" ..." if len(missing) > 8 else "")
-            raise ValueError(f"grasp {g.sequence_id} ({g.grasp}): {topic} lacks step(s) {shown} "
-                             f"of {steps} at perspective {p} deg")
-    visual = np.array([[by_view[p][s][1] for s in range(steps)] for p in PERSPECTIVES], dtype=np.float32)
+            raise ValueError(
+                f"grasp {g.sequence_id} ({g.grasp}): {topic} lacks step(s) {shown} "
+                f"of {steps} at perspective {p} deg"
+            )
+    visual = np.array(
+        [[by_view[p][s][1] for s in range(steps)] for p in PERSPECTIVES], dtype=np.float32
+    )
     stamps = np.array([by_view[PERSPECTIVES[0]][s][0] for s in range(steps)], dtype=np.int64)
     return visual, stamps
 
 
-def dataset_from_bags(bags: Iterable[str | Path | Bag], joint_names: Sequence[str],
-                      joint_range: np.ndarray, retina_range: np.ndarray, actor: str = "self",
-                      joint_topic: str = JOINT_TOPIC, visual_topic: str = VISUAL_TOPIC,
-                      event_topic: str = GRASP_EVENT_TOPIC) -> GraspDataset:
+def dataset_from_bags(
+    bags: Iterable[str | Path | Bag],
+    joint_names: Sequence[str],
+    joint_range: np.ndarray,
+    retina_range: np.ndarray,
+    actor: str = "self",
+    joint_topic: str = JOINT_TOPIC,
+    visual_topic: str = VISUAL_TOPIC,
+    event_topic: str = GRASP_EVENT_TOPIC,
+) -> GraspDataset:
     """The dataset of every complete grasp by ``actor`` ('self', 'other' or 'any') in the
     bags. Incomplete grasps (cut by the recording) are skipped and listed in ``meta``.
     BagError for an unreadable bag or one without grasp events; ValueError for data that
@@ -121,8 +140,13 @@ def dataset_from_bags(bags: Iterable[str | Path | Bag], joint_names: Sequence[st
             if actor != "any" and g.actor != actor:
                 continue
             if not g.complete or g.grasp_index < 0:
-                skipped.append({"bag": str(bag.path), "sequence_id": g.sequence_id,
-                                "why": "incomplete" if not g.complete else f"grasp type {g.grasp}"})
+                skipped.append(
+                    {
+                        "bag": str(bag.path),
+                        "sequence_id": g.sequence_id,
+                        "why": "incomplete" if not g.complete else f"grasp type {g.grasp}",
+                    }
+                )
                 continue
             v, stamps = visual_rows(seq, visual_topic)
             try:
@@ -137,10 +161,28 @@ def dataset_from_bags(bags: Iterable[str | Path | Bag], joint_names: Sequence[st
             motor.append(m)
             visual.append(v)
     if not grasp:
-        raise BagError(f"no complete grasps by actor '{actor}' in {', '.join(sources) or 'no bags'}"
-                       + (f" ({len(skipped)} skipped)" if skipped else ""))
-    meta = {"source": "bags", "bags": sources, "actor": actor, "joint_topic": joint_topic,
-            "visual_topic": visual_topic, "event_topic": event_topic, "skipped": skipped,
-            "rows": origin}
-    return GraspDataset(grasp, instance, success, motor, visual, tuple(joint_names), joint_range,
-                        np.asarray(retina_range, dtype=np.float64), meta)
+        raise BagError(
+            f"no complete grasps by actor '{actor}' in {', '.join(sources) or 'no bags'}"
+            + (f" ({len(skipped)} skipped)" if skipped else "")
+        )
+    meta = {
+        "source": "bags",
+        "bags": sources,
+        "actor": actor,
+        "joint_topic": joint_topic,
+        "visual_topic": visual_topic,
+        "event_topic": event_topic,
+        "skipped": skipped,
+        "rows": origin,
+    }
+    return GraspDataset(
+        grasp,
+        instance,
+        success,
+        motor,
+        visual,
+        tuple(joint_names),
+        joint_range,
+        np.asarray(retina_range, dtype=np.float64),
+        meta,
+    )

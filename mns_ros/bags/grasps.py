@@ -9,19 +9,20 @@ START..END pair of one ``sequence_id``.
   grasp can reach the recorder before the motor node's START that caused it);
   any other message (JointState) belongs to every grasp open when it was received, from its
   START to its END inclusive."""
+
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Iterable
 
 from ..data.dataset import GRASPS
 from .reader import Bag, BagError, BagMessage, open_bag, read_messages
 
 GRASP_EVENT_TOPIC = "/mns/grasp_event"
 GRASP_EVENT_TYPE = "mns_msgs/msg/GraspEvent"
-ACTORS = ("self", "other")            # GraspEvent.ACTOR_SELF, ACTOR_OTHER
-PHASE_START, PHASE_END, PHASE_RESULT = 0, 1, 2   # GraspEvent.PHASE_*
+ACTORS = ("self", "other")  # GraspEvent.ACTOR_SELF, ACTOR_OTHER
+PHASE_START, PHASE_END, PHASE_RESULT = 0, 1, 2  # GraspEvent.PHASE_*
 
 
 def _name(names: tuple[str, ...], index: int) -> str:
@@ -34,10 +35,10 @@ class Grasp:
     grasp: str
     actor: str
     perspective: int
-    start_ns: int | None = None       # bag (receive) time of START
-    end_ns: int | None = None         # bag time of END
-    steps: int | None = None          # from END
-    success: bool | None = None       # from RESULT (or END, in bags without RESULT)
+    start_ns: int | None = None  # bag (receive) time of START
+    end_ns: int | None = None  # bag time of END
+    steps: int | None = None  # from END
+    success: bool | None = None  # from RESULT (or END, in bags without RESULT)
     start_event: object = field(default=None, repr=False)
     end_event: object = field(default=None, repr=False)
 
@@ -64,11 +65,15 @@ def _check_event_topic(bag: Bag, event_topic: str, require: bool) -> bool:
     info = bag.topics.get(event_topic)
     if info is None:
         if require:
-            raise BagError(f"bag '{bag.path}' has no grasp events: no topic '{event_topic}' "
-                           f"(its topics: {', '.join(bag.topics) or 'none'})")
+            raise BagError(
+                f"bag '{bag.path}' has no grasp events: no topic '{event_topic}' "
+                f"(its topics: {', '.join(bag.topics) or 'none'})"
+            )
         return False
     if info.type != GRASP_EVENT_TYPE:
-        raise BagError(f"bag '{bag.path}': '{event_topic}' carries {info.type}, not {GRASP_EVENT_TYPE}")
+        raise BagError(
+            f"bag '{bag.path}': '{event_topic}' carries {info.type}, not {GRASP_EVENT_TYPE}"
+        )
     if info.count == 0 and require:
         raise BagError(f"bag '{bag.path}' has no grasp events: '{event_topic}' holds no messages")
     return True
@@ -79,8 +84,8 @@ class _Pairing:
 
     def __init__(self) -> None:
         self.grasps: list[Grasp] = []
-        self.open: dict[int, Grasp] = {}      # started, not ended
-        self.latest: dict[int, Grasp] = {}    # newest grasp of each id
+        self.open: dict[int, Grasp] = {}  # started, not ended
+        self.latest: dict[int, Grasp] = {}  # newest grasp of each id
 
     def add(self, timestamp: int, ev) -> Grasp | None:
         sid = int(ev.sequence_id)
@@ -92,14 +97,22 @@ class _Pairing:
                 g.success = bool(ev.success)
             return g
         if ev.phase == PHASE_START:
-            g = Grasp(sid, _name(GRASPS, ev.grasp), _name(ACTORS, ev.actor), int(ev.perspective),
-                      start_ns=timestamp, start_event=ev)
-            self.open[sid] = g         # a repeated START leaves the earlier grasp incomplete
+            g = Grasp(
+                sid,
+                _name(GRASPS, ev.grasp),
+                _name(ACTORS, ev.actor),
+                int(ev.perspective),
+                start_ns=timestamp,
+                start_event=ev,
+            )
+            self.open[sid] = g  # a repeated START leaves the earlier grasp incomplete
             self.grasps.append(g)
         else:
             g = self.open.pop(sid, None)
-            if g is None:              # END without START (the recording began mid-grasp)
-                g = Grasp(sid, _name(GRASPS, ev.grasp), _name(ACTORS, ev.actor), int(ev.perspective))
+            if g is None:  # END without START (the recording began mid-grasp)
+                g = Grasp(
+                    sid, _name(GRASPS, ev.grasp), _name(ACTORS, ev.actor), int(ev.perspective)
+                )
                 self.grasps.append(g)
             g.end_ns, g.end_event = timestamp, ev
             g.steps, g.success = int(ev.steps), bool(ev.success)
@@ -107,8 +120,9 @@ class _Pairing:
         return g
 
 
-def grasps(bag: Bag | str | Path, event_topic: str = GRASP_EVENT_TOPIC,
-           require: bool = False) -> list[Grasp]:
+def grasps(
+    bag: Bag | str | Path, event_topic: str = GRASP_EVENT_TOPIC, require: bool = False
+) -> list[Grasp]:
     """The grasps of a bag in the order they started. With ``require``, a bag without grasp
     events raises BagError."""
     bag = _as_bag(bag)
@@ -128,9 +142,13 @@ class GraspSequence:
     messages: dict[str, list[BagMessage]]
 
 
-def grasp_sequences(bag: Bag | str | Path, topics: Iterable[str],
-                    event_topic: str = GRASP_EVENT_TOPIC, require: bool = True,
-                    complete_only: bool = False) -> list[GraspSequence]:
+def grasp_sequences(
+    bag: Bag | str | Path,
+    topics: Iterable[str],
+    event_topic: str = GRASP_EVENT_TOPIC,
+    require: bool = True,
+    complete_only: bool = False,
+) -> list[GraspSequence]:
     """Each grasp of the bag with the messages of ``topics`` that belong to it (see the
     module docstring). BagError if the bag has no grasp events (with ``require``) or lacks
     one of ``topics``."""
@@ -140,8 +158,8 @@ def grasp_sequences(bag: Bag | str | Path, topics: Iterable[str],
     if not _check_event_topic(bag, event_topic, require):
         return []
     pairing = _Pairing()
-    collected: dict[int, dict[str, list[BagMessage]]] = {}   # id(Grasp) -> topic -> messages
-    early: dict[int, list[BagMessage]] = {}                   # sequence_id -> messages before its START
+    collected: dict[int, dict[str, list[BagMessage]]] = {}  # id(Grasp) -> topic -> messages
+    early: dict[int, list[BagMessage]] = {}  # sequence_id -> messages before its START
     for m in read_messages(bag, [event_topic] + topics):
         if m.topic == event_topic:
             g = pairing.add(m.timestamp, m.message)
@@ -162,5 +180,8 @@ def grasp_sequences(bag: Bag | str | Path, topics: Iterable[str],
                 collected[id(g)][m.topic].append(m)
     if require and not pairing.grasps:
         raise BagError(f"bag '{bag.path}' has no grasp events on '{event_topic}'")
-    return [GraspSequence(g, collected[id(g)]) for g in pairing.grasps
-            if g.complete or not complete_only]
+    return [
+        GraspSequence(g, collected[id(g)])
+        for g in pairing.grasps
+        if g.complete or not complete_only
+    ]

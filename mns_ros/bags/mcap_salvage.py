@@ -7,19 +7,28 @@ StreamReader alone would hand on a shortened record) and every chunk must decomp
 parse in full; the walk stops at the first record that does not, and reports where and why.
 Schemas and channels are taken from inside chunks as well as from the top level, so a
 chunk's messages are decoded with the definitions written before it."""
+
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import BinaryIO, Iterator
+from typing import BinaryIO
 
 from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, Chunk, Footer, Message, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 
-_DAMAGE = (McapError, struct.error, ValueError, UnicodeDecodeError, OverflowError, MemoryError,
-           EOFError)
+_DAMAGE = (
+    McapError,
+    struct.error,
+    ValueError,
+    UnicodeDecodeError,
+    OverflowError,
+    MemoryError,
+    EOFError,
+)
 
 
 class _Exact:
@@ -42,6 +51,7 @@ class _Exact:
 class Salvage:
     """What a walk over one MCAP file found. ``stop_reason`` is None when the file ended in
     a proper footer (it was finished)."""
+
     path: Path
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
@@ -68,8 +78,9 @@ def _walk(path: Path, state: Salvage) -> Iterator[list]:
     state.file_bytes = path.stat().st_size
     with path.open("rb") as f:
         exact = _Exact(f)
-        reader = StreamReader(exact, emit_chunks=True, validate_crcs=True,
-                              record_size_limit=max(state.file_bytes, 1))
+        reader = StreamReader(
+            exact, emit_chunks=True, validate_crcs=True, record_size_limit=max(state.file_bytes, 1)
+        )
         records = reader.records
         last = None
         while True:
@@ -79,9 +90,11 @@ def _walk(path: Path, state: Salvage) -> Iterator[list]:
                 state.stop_reason = None if isinstance(last, Footer) else "no footer"
                 return
             except EndOfFile:
-                state.stop_reason = (f"the file ends inside a record after byte {state.valid_bytes}"
-                                     if f.tell() > state.valid_bytes else
-                                     f"the file ends after byte {state.valid_bytes} without a footer")
+                state.stop_reason = (
+                    f"the file ends inside a record after byte {state.valid_bytes}"
+                    if f.tell() > state.valid_bytes
+                    else f"the file ends after byte {state.valid_bytes} without a footer"
+                )
                 return
             except _DAMAGE as exc:
                 state.stop_reason = f"damaged record after byte {state.valid_bytes}: {exc}"
@@ -100,7 +113,7 @@ def _walk(path: Path, state: Salvage) -> Iterator[list]:
             yield content
             if isinstance(record, Footer):
                 state.stop_reason = None
-                state.valid_bytes = state.file_bytes    # the closing magic follows the footer
+                state.valid_bytes = state.file_bytes  # the closing magic follows the footer
                 return
 
 
@@ -118,7 +131,12 @@ def scan(path: str | Path) -> Salvage:
                 t = rec.log_time
                 state.start_ns = t if state.start_ns is None else min(state.start_ns, t)
                 state.end_ns = t if state.end_ns is None else max(state.end_ns, t)
-    if state.schemas == {} and state.channels == {} and state.valid_bytes == 0 and state.stop_reason:
+    if (
+        state.schemas == {}
+        and state.channels == {}
+        and state.valid_bytes == 0
+        and state.stop_reason
+    ):
         state.stop_reason = f"not an MCAP file ({state.stop_reason})"
     return state
 
@@ -128,7 +146,10 @@ def messages(path: str | Path, channel_ids: set[int] | None = None) -> Iterator[
     follow one another in time)."""
     state = Salvage(Path(path))
     for content in _walk(state.path, state):
-        msgs = [r for r in content if isinstance(r, Message)
-                and (channel_ids is None or r.channel_id in channel_ids)]
+        msgs = [
+            r
+            for r in content
+            if isinstance(r, Message) and (channel_ids is None or r.channel_id in channel_ids)
+        ]
         msgs.sort(key=lambda m: m.log_time)
         yield from msgs

@@ -5,20 +5,21 @@ optionally in a loop and with ``/clock`` carrying the bag's time.
 
 The schedule is a pure function of the bag (:func:`schedule`); a message is never sent
 before its scheduled moment, only after it when the machine is busy."""
+
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Sequence
 
 from .qos import playback_profile
 from .reader import Bag, BagError, message_classes
 
 CLOCK_TOPIC = "/clock"
-MATCH_GRACE_S = 5.0       # how long --wait-for-subscribers waits for a subscriber that cannot match
+MATCH_GRACE_S = 5.0  # how long --wait-for-subscribers waits for a subscriber that cannot match
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
-MAX_SLEEP_S = 0.05        # stop requests are noticed within this
-STATUS_PERIOD_S = 0.2     # /diagnostics while --wait-for-subscribers holds playback
+MAX_SLEEP_S = 0.05  # stop requests are noticed within this
+STATUS_PERIOD_S = 0.2  # /diagnostics while --wait-for-subscribers holds playback
 
 
 def due_s(timestamp_ns: int, start_ns: int, rate: float) -> float:
@@ -50,8 +51,15 @@ class Player:
     """Publishes a bag on ``node``. ``clock_hz``: publish /clock at this rate with the bag
     time (then a recorded /clock topic is not replayed)."""
 
-    def __init__(self, node, bag: Bag, topics: Sequence[str] | None = None, rate: float = 1.0,
-                 loop: bool = False, clock_hz: float | None = None):
+    def __init__(
+        self,
+        node,
+        bag: Bag,
+        topics: Sequence[str] | None = None,
+        rate: float = 1.0,
+        loop: bool = False,
+        clock_hz: float | None = None,
+    ):
         if not rate > 0:
             raise ValueError(f"rate must be > 0, got {rate}")
         if clock_hz is not None and not clock_hz > 0:
@@ -66,17 +74,20 @@ class Player:
             raise BagError(f"bag '{bag.path}' holds no messages on {', '.join(selected)}")
         self.topics = selected
         classes = message_classes(bag, selected)
-        self.publishers = {t: node.create_publisher(classes[t], t,
-                                                    playback_profile(bag.topics[t].offered_qos))
-                           for t in selected}
+        self.publishers = {
+            t: node.create_publisher(classes[t], t, playback_profile(bag.topics[t].offered_qos))
+            for t in selected
+        }
         self.clock_publisher = None
         if clock_hz is not None:
             from rclpy.qos import QoSProfile, ReliabilityPolicy
             from rosgraph_msgs.msg import Clock
+
             self._clock_class = Clock
             # reliable: matches reliable and best-effort /clock subscribers alike
             self.clock_publisher = node.create_publisher(
-                Clock, CLOCK_TOPIC, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+                Clock, CLOCK_TOPIC, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+            )
 
     def subscribers_missing(self) -> list[str]:
         """Played topics that no subscriber has matched yet."""
@@ -87,21 +98,29 @@ class Player:
         theirs (``subscribers/<topic>``), so that a client can check that the player's
         publishers know every subscriber (ros/matching.py) before playback starts."""
         from ..ros.diagnostics import match_values, status_array
+
         return status_array(self.node, {"state": state, **match_values(self.node)}, state)
 
     def subscribers_unmatched(self) -> list[str]:
         """Played topics with a subscriber that discovery shows but that has not matched
         us yet (it is being matched, or its QoS is incompatible with ours)."""
-        return [t for t, p in self.publishers.items()
-                if p.get_subscription_count() < self.node.count_subscribers(t)]
+        return [
+            t
+            for t, p in self.publishers.items()
+            if p.get_subscription_count() < self.node.count_subscribers(t)
+        ]
 
     def _publish_clock(self, bag_ns: int) -> None:
         from builtin_interfaces.msg import Time
-        msg = self._clock_class(clock=Time(sec=bag_ns // 1_000_000_000, nanosec=bag_ns % 1_000_000_000))
+
+        msg = self._clock_class(
+            clock=Time(sec=bag_ns // 1_000_000_000, nanosec=bag_ns % 1_000_000_000)
+        )
         self.clock_publisher.publish(msg)
 
-    def _wait(self, due: float, started: float, should_stop: Callable[[], bool],
-              stats: PlayStats) -> bool:
+    def _wait(
+        self, due: float, started: float, should_stop: Callable[[], bool], stats: PlayStats
+    ) -> bool:
         """Sleep until ``due`` s after ``started`` while ticking /clock; False if stopped."""
         period = None if self.clock_hz is None else 1.0 / self.clock_hz
         while True:
@@ -125,7 +144,7 @@ class Player:
             started = None
             self._next_tick = 0.0
             for msg in self.bag.raw(self.topics):
-                if started is None:     # the clock starts once the bag is open and read
+                if started is None:  # the clock starts once the bag is open and read
                     started = time.monotonic()
                 due = due_s(msg.timestamp, self.bag.start_ns, self.rate)
                 if not self._wait(due, started, should_stop, stats):
@@ -142,14 +161,21 @@ class Player:
     def wait_for_acks(self, timeout_s: float = 5.0) -> None:
         """Let reliable subscribers receive the last messages before the publishers go."""
         from rclpy.duration import Duration
+
         for p in self.publishers.values():
             p.wait_for_all_acked(Duration(seconds=timeout_s))
 
 
-def play(bag: Bag, topics: Sequence[str] | None = None, rate: float = 1.0, loop: bool = False,
-         clock_hz: float | None = None, wait_for_subscribers: bool = False,
-         should_stop: Callable[[], bool] = lambda: False,
-         log: Callable[[str], None] = print) -> PlayStats:
+def play(
+    bag: Bag,
+    topics: Sequence[str] | None = None,
+    rate: float = 1.0,
+    loop: bool = False,
+    clock_hz: float | None = None,
+    wait_for_subscribers: bool = False,
+    should_stop: Callable[[], bool] = lambda: False,
+    log: Callable[[str], None] = print,
+) -> PlayStats:
     """Play ``bag`` from a node of its own (context of its own, no signal handlers: the
     caller decides when to stop). BagError for a bag or topic that cannot be played."""
     import rclpy
@@ -172,8 +198,9 @@ def play(bag: Bag, topics: Sequence[str] | None = None, rate: float = 1.0, loop:
         rclpy.try_shutdown(context=context)
 
 
-def _wait_for_subscribers(player: Player, context, should_stop: Callable[[], bool],
-                          log: Callable[[str], None]) -> None:
+def _wait_for_subscribers(
+    player: Player, context, should_stop: Callable[[], bool], log: Callable[[str], None]
+) -> None:
     """Hold until every played topic has a subscriber and every subscriber discovery shows
     has matched (a topic often has several: the grasp events go to four nodes); one that
     has not matched within MATCH_GRACE_S once all topics have one (incompatible QoS) is
@@ -202,8 +229,10 @@ def _wait_for_subscribers(player: Player, context, should_stop: Callable[[], boo
         deadline = time.monotonic() + MATCH_GRACE_S
         while player.subscribers_unmatched() and not should_stop():
             if time.monotonic() >= deadline:
-                log(f"warning: subscribers on {', '.join(player.subscribers_unmatched())} have not matched "
-                    f"after {MATCH_GRACE_S:g} s (incompatible QoS?); playing without them")
+                log(
+                    f"warning: subscribers on {', '.join(player.subscribers_unmatched())} have not matched "
+                    f"after {MATCH_GRACE_S:g} s (incompatible QoS?); playing without them"
+                )
                 break
             spin()
         diagnostics.publish(player.status("playing"))

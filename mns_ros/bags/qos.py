@@ -2,15 +2,22 @@
 (rosbag2 ``offered_qos_profiles``), and a player offers a profile compatible with what was
 recorded, as ``ros2 bag play`` adapts it: reliable only if every recorded offer was
 reliable, transient-local only if every offer was; keep-last history."""
+
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
-                                QosTime)
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 
 # rmw's RMW_DURATION_INFINITE {9223372036 s, 854775807 ns}: how rosbag2 writes "infinite".
-_INFINITE_NS = 2 ** 63 - 1
+_INFINITE_NS = 2**63 - 1
 PLAY_DEPTH = 100
 
 
@@ -57,17 +64,25 @@ def playback_profile(offers: Iterable[Qos], depth: int = PLAY_DEPTH):
 
     offers = list(offers)
     profile = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth)
-    profile.reliability = (ReliabilityPolicy.BEST_EFFORT
-                           if offers and any(q.reliability != QosReliability.RELIABLE for q in offers)
-                           else ReliabilityPolicy.RELIABLE)
-    profile.durability = (DurabilityPolicy.TRANSIENT_LOCAL
-                          if offers and all(q.durability == QosDurability.TRANSIENT_LOCAL for q in offers)
-                          else DurabilityPolicy.VOLATILE)
+    profile.reliability = (
+        ReliabilityPolicy.BEST_EFFORT
+        if offers and any(q.reliability != QosReliability.RELIABLE for q in offers)
+        else ReliabilityPolicy.RELIABLE
+    )
+    profile.durability = (
+        DurabilityPolicy.TRANSIENT_LOCAL
+        if offers and all(q.durability == QosDurability.TRANSIENT_LOCAL for q in offers)
+        else DurabilityPolicy.VOLATILE
+    )
     return profile
 
 
 def qos_to_dict(q: Qos) -> dict:
     """Plain data for JSON output."""
-    return {"reliability": q.reliability.name.lower(), "durability": q.durability.name.lower(),
-            "history": q.history.name.lower(), "depth": q.depth,
-            "liveliness": q.liveliness.name.lower()}
+    return {
+        "reliability": q.reliability.name.lower(),
+        "durability": q.durability.name.lower(),
+        "history": q.history.name.lower(),
+        "depth": q.depth,
+        "liveliness": q.liveliness.name.lower(),
+    }

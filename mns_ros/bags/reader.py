@@ -9,12 +9,14 @@ Every problem with a bag (missing, not a bag, damaged metadata, truncated or dam
 storage file, unknown type) raises :class:`BagError`, one line naming the bag and the
 problem. A finished bag whose storage file is damaged is an error, with the hint that
 ``mns bag recover`` salvages it; an unfinished one is read as far as it is complete."""
+
 from __future__ import annotations
 
 import sqlite3
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Iterator, NamedTuple
+from typing import NamedTuple
 
 from rosbags.interfaces import MessageDefinitionFormat, Qos
 from rosbags.rosbag2 import Reader, ReaderError
@@ -36,42 +38,43 @@ class TopicInfo:
     type: str
     count: int
     offered_qos: tuple[Qos, ...] = ()
-    digest: str = ""                 # RIHS01 type hash as the bag records it
-    msgdef: str = ""                 # the message definition stored in the bag
-    msgdef_encoding: str = ""        # 'ros2msg' or 'ros2idl' ('' when the bag has none)
+    digest: str = ""  # RIHS01 type hash as the bag records it
+    msgdef: str = ""  # the message definition stored in the bag
+    msgdef_encoding: str = ""  # 'ros2msg' or 'ros2idl' ('' when the bag has none)
     serialization_format: str = "cdr"
 
 
 class RawMessage(NamedTuple):
     topic: str
     type: str
-    timestamp: int                   # ns, when the recorder received it
-    data: bytes                      # CDR, as on the wire
+    timestamp: int  # ns, when the recorder received it
+    data: bytes  # CDR, as on the wire
 
 
 class BagMessage(NamedTuple):
     topic: str
     type: str
     timestamp: int
-    message: object                  # an instance of the installed rclpy class
+    message: object  # an instance of the installed rclpy class
 
 
 @dataclass
 class Bag:
     """An opened bag's summary. ``finished`` is False for an unfinished recording (no
     metadata.yaml), read as far as its storage is complete; ``note`` says how far."""
+
     path: Path
     storage: str
     files: list[Path]
     finished: bool
     topics: dict[str, TopicInfo]
     message_count: int
-    start_ns: int | None             # first message (None if the bag is empty)
-    end_ns: int | None               # last message
+    start_ns: int | None  # first message (None if the bag is empty)
+    end_ns: int | None  # last message
     ros_distro: str | None = None
     note: str | None = None
-    _mode: str = "rosbags"           # how to read messages: rosbags | salvage
-    _salvage: dict | None = None     # per MCAP file: (topic per channel id)
+    _mode: str = "rosbags"  # how to read messages: rosbags | salvage
+    _salvage: dict | None = None  # per MCAP file: (topic per channel id)
 
     @property
     def duration_ns(self) -> int:
@@ -88,8 +91,10 @@ class Bag:
         wanted = list(dict.fromkeys(topics))
         missing = [t for t in wanted if t not in self.topics]
         if missing:
-            raise BagError(f"bag '{self.path}' has no topic {', '.join(repr(t) for t in missing)} "
-                           f"(its topics: {', '.join(self.topics) or 'none'})")
+            raise BagError(
+                f"bag '{self.path}' has no topic {', '.join(repr(t) for t in missing)} "
+                f"(its topics: {', '.join(self.topics) or 'none'})"
+            )
         return wanted
 
     def raw(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
@@ -105,7 +110,7 @@ class Bag:
                         topic = channels[m.channel_id]
                         yield RawMessage(topic, self.topics[topic].type, m.log_time, bytes(m.data))
                 return
-            for f in (self.files if self.storage == "sqlite3" and not self.finished else [self.path]):
+            for f in self.files if self.storage == "sqlite3" and not self.finished else [self.path]:
                 with Reader(f) as reader:
                     conns = [c for c in reader.connections if c.topic in selected]
                     if not conns:
@@ -114,9 +119,10 @@ class Bag:
                         yield RawMessage(conn.topic, conn.msgtype, t, bytes(data))
         except BagError:
             raise
-        except Exception as exc:  # noqa: BLE001 - rosbags/sqlite/zstd raise many kinds
-            raise BagError(f"bag '{self.path}' is damaged: {_reason(exc)}"
-                           + _recover_hint(self)) from None
+        except Exception as exc:
+            raise BagError(
+                f"bag '{self.path}' is damaged: {_reason(exc)}" + _recover_hint(self)
+            ) from None
 
 
 def _reason(exc: BaseException) -> str:
@@ -147,8 +153,10 @@ def open_bag(path: str | Path, salvage: bool = False) -> Bag:
         raise BagError(f"bag '{path}' does not exist")
     if path.is_file():
         if path.suffix not in STORAGE_SUFFIXES:
-            raise BagError(f"'{path}' is not a rosbag2 bag (a directory with metadata.yaml, "
-                           f"or a .mcap or .db3 file)")
+            raise BagError(
+                f"'{path}' is not a rosbag2 bag (a directory with metadata.yaml, "
+                f"or a .mcap or .db3 file)"
+            )
         if (path.parent / "metadata.yaml").is_file() and not salvage:
             return _open_finished(path.parent)
         return _open_storage_files(path, [path], salvage)
@@ -164,16 +172,22 @@ def _topic_infos(connections) -> dict[str, TopicInfo]:
     topics: dict[str, TopicInfo] = {}
     for c in connections:
         enc = {MessageDefinitionFormat.MSG: "ros2msg", MessageDefinitionFormat.IDL: "ros2idl"}.get(
-            c.msgdef.format, "")
+            c.msgdef.format, ""
+        )
         old = topics.get(c.topic)
         if old is not None and old.type != c.msgtype:
             raise BagError(f"topic '{c.topic}' has two types in the bag ({old.type}, {c.msgtype})")
         qos = tuple(getattr(c.ext, "offered_qos_profiles", ()) or ())
         topics[c.topic] = TopicInfo(
-            c.topic, c.msgtype, c.msgcount + (old.count if old else 0),
-            (old.offered_qos if old else ()) + qos, c.digest or (old.digest if old else ""),
-            c.msgdef.data or (old.msgdef if old else ""), enc or (old.msgdef_encoding if old else ""),
-            getattr(c.ext, "serialization_format", "cdr"))
+            c.topic,
+            c.msgtype,
+            c.msgcount + (old.count if old else 0),
+            (old.offered_qos if old else ()) + qos,
+            c.digest or (old.digest if old else ""),
+            c.msgdef.data or (old.msgdef if old else ""),
+            enc or (old.msgdef_encoding if old else ""),
+            getattr(c.ext, "serialization_format", "cdr"),
+        )
     return topics
 
 
@@ -185,14 +199,17 @@ def _open_finished(path: Path) -> Bag:
             start = reader.start_time if count else None
             end = reader.end_time - 1 if count else None
             distro = reader.ros_distro
-            files = [path / Path(f["path"]).name for f in reader.storage.files] or \
-                [Path(s.path) for s in reader.storage.storages]
-    except Exception as exc:  # noqa: BLE001 - ReaderError, YAML, OS and format errors
+            files = [path / Path(f["path"]).name for f in reader.storage.files] or [
+                Path(s.path) for s in reader.storage.storages
+            ]
+    except Exception as exc:
         problem, files = _metadata_problem(path)
         if problem:
             raise BagError(f"bag '{path}': {problem}") from None
-        raise BagError(f"bag '{path}' is damaged: cannot read {', '.join(files)} ({_reason(exc)})"
-                       + _recover_hint(path)) from None
+        raise BagError(
+            f"bag '{path}' is damaged: cannot read {', '.join(files)} ({_reason(exc)})"
+            + _recover_hint(path)
+        ) from None
     storage = "mcap" if any(f.name.endswith((".mcap", ".mcap.zstd")) for f in files) else "sqlite3"
     return Bag(path, storage, files, True, topics, count, start, end, distro)
 
@@ -205,14 +222,22 @@ def _metadata_problem(path: Path) -> tuple[str | None, list[str]]:
     meta = path / "metadata.yaml"
     try:
         doc = YAML(typ="safe").load(meta.read_text())
-    except Exception as exc:  # noqa: BLE001 - OS, decoding and YAML errors
+    except Exception as exc:
         problem, mark = getattr(exc, "problem", None), getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         return f"metadata.yaml is not valid YAML ({problem or _reason(exc)[:120]}{where})", []
     info = doc.get("rosbag2_bagfile_information") if isinstance(doc, dict) else None
     if not isinstance(info, dict):
-        return "metadata.yaml has no 'rosbag2_bagfile_information' mapping (not rosbag2 metadata)", []
-    for key in ("version", "storage_identifier", "relative_file_paths", "topics_with_message_count"):
+        return (
+            "metadata.yaml has no 'rosbag2_bagfile_information' mapping (not rosbag2 metadata)",
+            [],
+        )
+    for key in (
+        "version",
+        "storage_identifier",
+        "relative_file_paths",
+        "topics_with_message_count",
+    ):
         if key not in info:
             return f"metadata.yaml lacks '{key}'", []
     files = info["relative_file_paths"]
@@ -243,8 +268,11 @@ def _open_storage_files(path: Path, files: list[Path], salvage: bool) -> Bag:
         raise BagError(f"bag '{path}' holds both .mcap and .db3 files; name one of them")
     storage = kinds.pop()
     base = path if path.is_dir() else path.parent
-    why = ("read from its storage files (metadata.yaml ignored)"
-           if salvage and (base / "metadata.yaml").is_file() else "unfinished recording (no metadata.yaml)")
+    why = (
+        "read from its storage files (metadata.yaml ignored)"
+        if salvage and (base / "metadata.yaml").is_file()
+        else "unfinished recording (no metadata.yaml)"
+    )
     if storage == "sqlite3":
         connections, count, start, end = [], 0, None, None
         try:
@@ -255,12 +283,23 @@ def _open_storage_files(path: Path, files: list[Path], salvage: bool) -> Bag:
                     n = reader.message_count
                     if n:
                         count += n
-                        start = reader.start_time if start is None else min(start, reader.start_time)
+                        start = (
+                            reader.start_time if start is None else min(start, reader.start_time)
+                        )
                         end = reader.end_time - 1 if end is None else max(end, reader.end_time - 1)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             raise BagError(f"bag '{path}' cannot be read: {_reason(exc)}") from None
-        return Bag(path, storage, files, False, _topic_infos(connections), count, start, end,
-                   note=f"{why}: read the committed messages of {', '.join(f.name for f in files)}")
+        return Bag(
+            path,
+            storage,
+            files,
+            False,
+            _topic_infos(connections),
+            count,
+            start,
+            end,
+            note=f"{why}: read the committed messages of {', '.join(f.name for f in files)}",
+        )
     topics: dict[str, TopicInfo] = {}
     salvaged: dict[Path, dict[int, str]] = {}
     notes, count, start, end = [], 0, None, None
@@ -281,21 +320,43 @@ def _open_storage_files(path: Path, files: list[Path], salvage: bool) -> Bag:
             digest = ch.metadata.get("topic_type_hash") or digest_of(schema.name, msgdef)
             old = topics.get(ch.topic)
             if old is not None and old.type != schema.name:
-                raise BagError(f"topic '{ch.topic}' has two types in the bag ({old.type}, {schema.name})")
-            topics[ch.topic] = TopicInfo(ch.topic, schema.name, s.counts.get(cid, 0) + (old.count if old else 0),
-                                         (old.offered_qos if old else ()) + offers, digest, msgdef,
-                                         schema.encoding, ch.message_encoding)
+                raise BagError(
+                    f"topic '{ch.topic}' has two types in the bag ({old.type}, {schema.name})"
+                )
+            topics[ch.topic] = TopicInfo(
+                ch.topic,
+                schema.name,
+                s.counts.get(cid, 0) + (old.count if old else 0),
+                (old.offered_qos if old else ()) + offers,
+                digest,
+                msgdef,
+                schema.encoding,
+                ch.message_encoding,
+            )
             channels[cid] = ch.topic
         salvaged[f] = channels
         count += s.message_count
         if s.start_ns is not None:
             start = s.start_ns if start is None else min(start, s.start_ns)
             end = s.end_ns if end is None else max(end, s.end_ns)
-        notes.append(f"{f.name}: {s.message_count} messages in {s.chunks} complete chunks, "
-                     f"{s.valid_bytes} of {s.file_bytes} bytes"
-                     + (f" ({s.stop_reason})" if s.stop_reason else " (finished file)"))
-    return Bag(path, storage, files, False, topics, count, start, end,
-               note=f"{why}: {'; '.join(notes)}", _mode="salvage", _salvage=salvaged)
+        notes.append(
+            f"{f.name}: {s.message_count} messages in {s.chunks} complete chunks, "
+            f"{s.valid_bytes} of {s.file_bytes} bytes"
+            + (f" ({s.stop_reason})" if s.stop_reason else " (finished file)")
+        )
+    return Bag(
+        path,
+        storage,
+        files,
+        False,
+        topics,
+        count,
+        start,
+        end,
+        note=f"{why}: {'; '.join(notes)}",
+        _mode="salvage",
+        _salvage=salvaged,
+    )
 
 
 def _qos_from_channel(text: str) -> tuple[Qos, ...]:
@@ -325,21 +386,27 @@ def message_classes(bag: Bag, topics: Iterable[str]) -> dict[str, type]:
         try:
             classes[topic] = import_type(info.type)
         except UnknownTypeError as exc:
-            raise BagError(f"bag '{bag.path}': topic '{topic}' has message type '{info.type}', "
-                           f"which is not installed here ({exc})") from None
+            raise BagError(
+                f"bag '{bag.path}': topic '{topic}' has message type '{info.type}', "
+                f"which is not installed here ({exc})"
+            ) from None
         if info.digest:
             try:
                 here = registry().hash(info.type)
             except UnknownTypeError:
                 here = ""
             if here and here != info.digest:
-                raise BagError(f"bag '{bag.path}': topic '{topic}' was recorded with another "
-                               f"definition of {info.type} (type hash {info.digest} in the bag, "
-                               f"{here} installed)")
+                raise BagError(
+                    f"bag '{bag.path}': topic '{topic}' was recorded with another "
+                    f"definition of {info.type} (type hash {info.digest} in the bag, "
+                    f"{here} installed)"
+                )
     return classes
 
 
-def read_messages(bag: Bag | str | Path, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
+def read_messages(
+    bag: Bag | str | Path, topics: Iterable[str] | None = None
+) -> Iterator[BagMessage]:
     """(topic, type, timestamp ns, message) of ``topics`` (default all), in time order, each
     message deserialised into its installed rclpy class."""
     from rclpy.serialization import deserialize_message
@@ -350,7 +417,9 @@ def read_messages(bag: Bag | str | Path, topics: Iterable[str] | None = None) ->
     for raw in bag.raw(selected):
         try:
             msg = deserialize_message(raw.data, classes[raw.topic])
-        except Exception as exc:  # noqa: BLE001 - rclpy raises plain RuntimeError/others
-            raise BagError(f"bag '{bag.path}': a message on '{raw.topic}' at {raw.timestamp} ns "
-                           f"does not deserialise as {raw.type}: {_reason(exc)}") from None
+        except Exception as exc:
+            raise BagError(
+                f"bag '{bag.path}': a message on '{raw.topic}' at {raw.timestamp} ns "
+                f"does not deserialise as {raw.type}: {_reason(exc)}"
+            ) from None
         yield BagMessage(raw.topic, raw.type, raw.timestamp, msg)

@@ -10,20 +10,21 @@ Timestamps are receive times: the middleware's reception stamp (system clock), o
 The bag is flushed every ``flush_interval`` seconds (see :mod:`mns_ros.bags.writer`):
 a recorder killed with SIGKILL loses at most that last interval. SIGINT and SIGTERM (via
 ``stop``) finish the bag: MCAP summary and footer, then metadata.yaml."""
+
 from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
 
 from .qos import describe, offered_qos
 from .types import UnknownTypeError, registry
 from .writer import BagWriter
 
 EXCLUDED_BY_DEFAULT = ("/rosout", "/parameter_events")
-DISCOVERY_PERIOD_S = 0.1      # ros2 bag record polls the graph every 100 ms too
+DISCOVERY_PERIOD_S = 0.1  # ros2 bag record polls the graph every 100 ms too
 # Bursts of a fast graph wait here while the recorder's process is starved of CPU: a
 # reliable keep-last reader still drops its oldest sample when its queue is full (seen with
 # 100 on a loaded 2-core machine). Losses are counted from the publishers' sequence numbers.
@@ -42,16 +43,18 @@ class RecordSummary:
     types: dict[str, str]
     skipped: dict[str, str] = field(default_factory=dict)
     seconds: float = 0.0
-    lost: dict[str, int] = field(default_factory=dict)     # topic -> messages that never came
+    lost: dict[str, int] = field(default_factory=dict)  # topic -> messages that never came
 
     def lost_line(self) -> str:
         """'' or '; LOST 3 messages (/joint_states 3): ...' for the summary line."""
         if not self.lost:
             return ""
         n = sum(self.lost.values())
-        return (f"; LOST {n} message{'s' * (n != 1)} the publishers sent ("
-                + ", ".join(f"{t} {k}" for t, k in sorted(self.lost.items()))
-                + "): the recorder fell behind")
+        return (
+            f"; LOST {n} message{'s' * (n != 1)} the publishers sent ("
+            + ", ".join(f"{t} {k}" for t, k in sorted(self.lost.items()))
+            + "): the recorder fell behind"
+        )
 
     @property
     def message_count(self) -> int:
@@ -63,9 +66,15 @@ class Recorder:
     ``writer``. ``topics``: exact names to record (None: every topic except
     EXCLUDED_BY_DEFAULT). The node's executor must be spun by the caller."""
 
-    def __init__(self, node, writer: BagWriter, topics: Sequence[str] | None = None,
-                 flush_interval: float = 1.0, use_sim_time: bool = False,
-                 log: Callable[[str], None] = print):
+    def __init__(
+        self,
+        node,
+        writer: BagWriter,
+        topics: Sequence[str] | None = None,
+        flush_interval: float = 1.0,
+        use_sim_time: bool = False,
+        log: Callable[[str], None] = print,
+    ):
         if not flush_interval > 0:
             raise ValueError(f"flush_interval must be > 0 seconds, got {flush_interval}")
         self.node = node
@@ -80,10 +89,13 @@ class Recorder:
         self.error: str | None = None
         self._warned: dict[str, set[str]] = {}
         from rclpy.clock import Clock, ClockType
+
         # wall-clock timers: with use_sim_time the node's clock stands still without /clock
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timers = [node.create_timer(DISCOVERY_PERIOD_S, self.discover, clock=steady),
-                        node.create_timer(flush_interval, writer.flush, clock=steady)]
+        self._timers = [
+            node.create_timer(DISCOVERY_PERIOD_S, self.discover, clock=steady),
+            node.create_timer(flush_interval, writer.flush, clock=steady),
+        ]
         self.discover()
 
     def waiting_for(self) -> list[str]:
@@ -103,10 +115,12 @@ class Recorder:
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self.subscriptions:
                 others = sorted(set(types) - {self.types[topic]} - self._warned.get(topic, set()))
-                if others:      # a publisher of another type joined later
+                if others:  # a publisher of another type joined later
                     self._warned.setdefault(topic, set()).update(others)
-                    self.log(f"warning: {topic} now also carries {', '.join(others)}; "
-                             f"only {self.types[topic]} is recorded")
+                    self.log(
+                        f"warning: {topic} now also carries {', '.join(others)}; "
+                        f"only {self.types[topic]} is recorded"
+                    )
                 continue
             if topic in self.skipped:
                 continue
@@ -133,7 +147,7 @@ class Recorder:
             return
         publishers = self.node.get_publishers_info_by_topic(topic)
         if not publishers:
-            return      # only subscribers so far: wait for a publisher, whose QoS we adopt
+            return  # only subscribers so far: wait for a publisher, whose QoS we adopt
         try:
             type_name = registry().ensure(types[0])
             msg_class = import_type(type_name)
@@ -144,14 +158,22 @@ class Recorder:
         offered = {str(p.topic_type_hash) for p in publishers} - {digest}
         offered = {h for h in offered if h.startswith("RIHS01_")}
         if offered:
-            self._skip(topic, f"its publishers' {type_name} (type hash {', '.join(sorted(offered))}) "
-                              f"differs from the definition installed here ({digest})")
+            self._skip(
+                topic,
+                f"its publishers' {type_name} (type hash {', '.join(sorted(offered))}) "
+                f"differs from the definition installed here ({digest})",
+            )
             return
         offers = [offered_qos(p.qos_profile) for p in publishers]
         self.writer.add_topic(topic, type_name, offers, msgdef=msgdef, digest=digest)
         qos = subscription_qos(self.node, topic, depth=SUBSCRIPTION_DEPTH)
         self.subscriptions[topic] = self.node.create_subscription(
-            msg_class, topic, lambda data, info, t=topic: self._on_message(t, data, info), qos, raw=True)
+            msg_class,
+            topic,
+            lambda data, info, t=topic: self._on_message(t, data, info),
+            qos,
+            raw=True,
+        )
         self.types[topic] = type_name
         self.log(f"recording {topic} [{type_name}] ({describe(offers)})")
 
@@ -183,7 +205,7 @@ class SequenceGaps:
 
     def __init__(self) -> None:
         self.lost: dict[str, int] = {}
-        self._last: dict[tuple, int] = {}       # (topic, publisher gid) -> last number seen
+        self._last: dict[tuple, int] = {}  # (topic, publisher gid) -> last number seen
 
     def see(self, topic: str, gid, seq) -> None:
         if not seq or gid is None:
@@ -200,11 +222,19 @@ def _absolute(topic: str) -> str:
     return topic if topic.startswith("/") else "/" + topic
 
 
-def record(path: str | Path, topics: Sequence[str] | None = None, storage: str = "mcap",
-           compression: str = "none", duration: float | None = None,
-           flush_interval: float = 1.0, use_sim_time: bool = False,
-           stop: threading.Event | None = None, log: Callable[[str], None] = print,
-           ready: threading.Event | None = None, custom_data: dict[str, str] | None = None) -> RecordSummary:
+def record(
+    path: str | Path,
+    topics: Sequence[str] | None = None,
+    storage: str = "mcap",
+    compression: str = "none",
+    duration: float | None = None,
+    flush_interval: float = 1.0,
+    use_sim_time: bool = False,
+    stop: threading.Event | None = None,
+    log: Callable[[str], None] = print,
+    ready: threading.Event | None = None,
+    custom_data: dict[str, str] | None = None,
+) -> RecordSummary:
     """Record until ``stop`` is set or ``duration`` seconds pass, on a ROS context of its
     own (so it can run beside other nodes in one process). ``ready`` is set once every
     named topic is subscribed and matched to every publisher of it discovery shows (see
@@ -251,8 +281,12 @@ def record(path: str | Path, topics: Sequence[str] | None = None, storage: str =
                 if not context.ok():
                     break
                 raise
-            if ready is not None and not ready.is_set() and recorder.wanted is not None \
-                    and not recorder.unmatched():
+            if (
+                ready is not None
+                and not ready.is_set()
+                and recorder.wanted is not None
+                and not recorder.unmatched()
+            ):
                 ready.set()
     finally:
         if recorder is not None:
@@ -264,8 +298,15 @@ def record(path: str | Path, topics: Sequence[str] | None = None, storage: str =
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
-    summary = RecordSummary(Path(path), storage, dict(writer.counts), dict(recorder.types),
-                            dict(recorder.skipped), time.monotonic() - started, dict(recorder.lost))
+    summary = RecordSummary(
+        Path(path),
+        storage,
+        dict(writer.counts),
+        dict(recorder.types),
+        dict(recorder.skipped),
+        time.monotonic() - started,
+        dict(recorder.lost),
+    )
     if recorder.error:
         raise RecordError(recorder.error)
     return summary
@@ -279,8 +320,9 @@ class BackgroundRecording:
     the recorder's context down, which ends the recording as if stopped); a SIGKILL leaves
     what was flushed (every ``flush_interval`` seconds), readable as an unfinished bag."""
 
-    def __init__(self, path: str | Path, topics: Sequence[str], log: Callable[[str], None] = print,
-                 **options):
+    def __init__(
+        self, path: str | Path, topics: Sequence[str], log: Callable[[str], None] = print, **options
+    ):
         self.path = Path(path)
         self.topics = list(topics)
         self.log = log
@@ -291,19 +333,25 @@ class BackgroundRecording:
         self.error: BaseException | None = None
         self._thread: threading.Thread | None = None
 
-    def start(self) -> "BackgroundRecording":
+    def start(self) -> BackgroundRecording:
         self._thread = threading.Thread(target=self._run, name="mns-recorder", daemon=True)
         self._thread.start()
         return self
 
     def _run(self) -> None:
         try:
-            self.summary = record(self.path, self.topics, stop=self.stop, log=self.log,
-                                  ready=self.ready, **self.options)
-        except BaseException as exc:  # noqa: BLE001 - handed to the owner in finish()
+            self.summary = record(
+                self.path,
+                self.topics,
+                stop=self.stop,
+                log=self.log,
+                ready=self.ready,
+                **self.options,
+            )
+        except BaseException as exc:
             self.error = exc
         finally:
-            self.ready.set()       # nobody waits for a recording that has ended
+            self.ready.set()  # nobody waits for a recording that has ended
 
     @property
     def running(self) -> bool:
@@ -321,7 +369,9 @@ class BackgroundRecording:
         if self._thread is not None:
             self._thread.join(timeout)
             if self._thread.is_alive():
-                raise RuntimeError(f"the recorder of '{self.path}' did not finish within {timeout:g} s")
+                raise RuntimeError(
+                    f"the recorder of '{self.path}' did not finish within {timeout:g} s"
+                )
         if self.error is not None:
             raise self.error
         if self.summary is None:

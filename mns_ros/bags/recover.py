@@ -2,6 +2,7 @@
 ``salvage``: storage files only, metadata.yaml ignored) written into a new, finished bag
 (summary, footer, metadata.yaml) that any rosbag2 reader accepts. The original is never
 changed."""
+
 from __future__ import annotations
 
 import shutil
@@ -17,8 +18,12 @@ def default_output(src: Path) -> Path:
     return base.with_name(base.name + "_recovered")
 
 
-def recover_bag(src: str | Path, dst: str | Path | None = None, storage: str | None = None,
-                progress: bool = False) -> tuple[Bag, Bag]:
+def recover_bag(
+    src: str | Path,
+    dst: str | Path | None = None,
+    storage: str | None = None,
+    progress: bool = False,
+) -> tuple[Bag, Bag]:
     """Copy the salvageable messages of ``src`` into a new bag ``dst`` (default:
     ``<src>_recovered``). Returns (salvaged source, new bag). ``progress``: a tqdm bar on
     a terminal."""
@@ -34,11 +39,22 @@ def recover_bag(src: str | Path, dst: str | Path | None = None, storage: str | N
             for info in old.topics.values():
                 msgdef = info.msgdef or None
                 digest = info.digest or (digest_of(info.type, msgdef) if msgdef else "")
-                writer.add_topic(info.name, info.type, info.offered_qos,
-                                 msgdef=msgdef if digest else None, digest=digest or None)
+                writer.add_topic(
+                    info.name,
+                    info.type,
+                    info.offered_qos,
+                    msgdef=msgdef if digest else None,
+                    digest=digest or None,
+                )
             from tqdm import tqdm
-            for m in tqdm(old.raw(), total=old.message_count, unit="msg", desc="recovering",
-                          disable=None if progress else True):
+
+            for m in tqdm(
+                old.raw(),
+                total=old.message_count,
+                unit="msg",
+                desc="recovering",
+                disable=None if progress else True,
+            ):
                 writer.write(m.topic, m.timestamp, m.data)
     except BaseException:
         shutil.rmtree(dst, ignore_errors=True)

@@ -10,6 +10,7 @@ Lookup order for a type ``pkg/msg/Name``:
 Dependencies are resolved the same way, recursively. rosbags computes the hash from the
 parsed definition; it equals rosidl's (``share/<pkg>/msg/<Name>.json``), which the tests check.
 No rclpy here: bags can be inspected where ROS itself is not importable."""
+
 from __future__ import annotations
 
 import json
@@ -20,7 +21,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from rosbags.interfaces import Nodetype
-from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from ..ros.introspect import UnknownTypeError
@@ -60,8 +61,10 @@ def mns_msgs_dir() -> Path:
     for d in package_msg_dirs(MNS_MSGS):
         if any(d.glob("*.msg")):
             return d
-    raise UnknownTypeError(f"no mns_msgs message definitions found (looked in share/{MNS_MSGS}/msg "
-                           f"under {', '.join(map(str, prefixes()))} and in {_SOURCE_MSG_DIR})")
+    raise UnknownTypeError(
+        f"no mns_msgs message definitions found (looked in share/{MNS_MSGS}/msg "
+        f"under {', '.join(map(str, prefixes()))} and in {_SOURCE_MSG_DIR})"
+    )
 
 
 def _msg_file(type_name: str) -> Path | None:
@@ -106,7 +109,7 @@ class TypeRegistry:
     def __init__(self) -> None:
         self.store: Typestore = get_typestore(Stores.EMPTY)
         self._builtin: Typestore = get_typestore(Stores.ROS2_KILTED)
-        self.sources: dict[str, str] = {}   # type -> where its definition came from
+        self.sources: dict[str, str] = {}  # type -> where its definition came from
 
     def ensure(self, type_name: str) -> str:
         """Make ``type_name`` (and what it uses) known; returns its normalised name.
@@ -124,7 +127,7 @@ class TypeRegistry:
         if path is not None:
             try:
                 typs = get_types_from_msg(path.read_text(), type_name)
-            except Exception as exc:  # noqa: BLE001 - rosbags' parser errors vary
+            except Exception as exc:
                 raise UnknownTypeError(f"type '{type_name}': cannot parse {path}: {exc}") from None
             source = str(path)
         elif type_name in self._builtin.fielddefs:
@@ -135,7 +138,8 @@ class TypeRegistry:
             raise UnknownTypeError(
                 f"no definition of message type '{type_name}' here (looked in {where}"
                 f"share/<pkg>/msg under {', '.join(map(str, prefixes()))} and in rosbags' "
-                f"ros2_kilted store)" + (f", needed by {chain[-1]}" if chain else ""))
+                f"ros2_kilted store)" + (f", needed by {chain[-1]}" if chain else "")
+            )
         for dep in sorted(_referenced(typs[type_name][1])):
             self._ensure(dep, chain + [type_name])
         self.store.register(typs)
@@ -169,5 +173,5 @@ def digest_of(type_name: str, msgdef: str) -> str:
         store = get_typestore(Stores.EMPTY)
         store.register(get_types_from_msg(msgdef, type_name))
         return store.hash_rihs01(type_name)
-    except Exception:  # noqa: BLE001 - an unparsable stored definition just has no hash
+    except Exception:
         return ""

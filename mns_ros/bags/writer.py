@@ -9,10 +9,11 @@ message index) and hands it to the OS, or commits the SQLite transaction. A reco
 flushes every ``F`` seconds therefore loses at most the messages of the last ``F`` seconds
 when it is killed; everything flushed stays readable (:mod:`mns_ros.bags.reader` recovers
 bags without a metadata.yaml and :func:`mns_ros.bags.recover.recover_bag` finishes them)."""
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from rosbags.interfaces import Connection, Qos
 from rosbags.rosbag2 import Writer, WriterError
@@ -37,7 +38,7 @@ class _FlushingMcapWriter(McapWriter):
         self.bio.flush()
 
     def flush(self) -> None:
-        if self.chunk.msgs:     # an empty chunk would carry an inverted time range
+        if self.chunk.msgs:  # an empty chunk would carry an inverted time range
             self.close_chunk()
 
 
@@ -49,20 +50,29 @@ class _FlushingSqlite3Writer(Sqlite3Writer):
 
 
 class _Writer(Writer):
-    STORAGE_PLUGINS = {StoragePlugin.SQLITE3: _FlushingSqlite3Writer,
-                       StoragePlugin.MCAP: _FlushingMcapWriter}
+    STORAGE_PLUGINS = {
+        StoragePlugin.SQLITE3: _FlushingSqlite3Writer,
+        StoragePlugin.MCAP: _FlushingMcapWriter,
+    }
 
 
 class BagWriter:
     """A rosbag2 directory being written. Use as a context manager, or call :meth:`open`
     and :meth:`close`; :meth:`abort` leaves the storage file without metadata."""
 
-    def __init__(self, path: str | Path, storage: str = "mcap", compression: str = "none",
-                 types: TypeRegistry | None = None):
+    def __init__(
+        self,
+        path: str | Path,
+        storage: str = "mcap",
+        compression: str = "none",
+        types: TypeRegistry | None = None,
+    ):
         if storage not in STORAGES:
             raise ValueError(f"storage must be one of {', '.join(STORAGES)}, got '{storage}'")
         if compression not in COMPRESSIONS:
-            raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}, got '{compression}'")
+            raise ValueError(
+                f"compression must be one of {', '.join(COMPRESSIONS)}, got '{compression}'"
+            )
         if compression != "none" and storage != "mcap":
             raise ValueError("compression is available for mcap storage only (zstd chunks)")
         self.path = Path(path)
@@ -70,13 +80,15 @@ class BagWriter:
             raise ValueError(f"'{self.path}' exists already; a bag is never written over")
         self.storage = storage
         self.types = types or registry()
-        self._writer = _Writer(self.path, version=METADATA_VERSION,
-                               storage_plugin=StoragePlugin[storage.upper()])
+        self._writer = _Writer(
+            self.path, version=METADATA_VERSION, storage_plugin=StoragePlugin[storage.upper()]
+        )
         if compression == "zstd":
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         # A non-empty custom_data: rosbags writes 'custom_data: null' for an empty one, which
         # is not a map for the yaml-cpp readers of ros2 bag.
         from .. import __version__
+
         self._writer.set_custom_data("mns_ros.version", __version__)
         self.connections: dict[str, Connection] = {}
         self.counts: dict[str, int] = {}
@@ -86,7 +98,7 @@ class BagWriter:
     def storage_file(self) -> Path:
         return self.path / f"{self.path.name}.{'mcap' if self.storage == 'mcap' else 'db3'}"
 
-    def open(self) -> "BagWriter":
+    def open(self) -> BagWriter:
         try:
             self._writer.open()
         except (WriterError, OSError) as exc:
@@ -98,8 +110,14 @@ class BagWriter:
         """A key/value pair for metadata.yaml's custom_data."""
         self._writer.set_custom_data(key, str(value))
 
-    def add_topic(self, topic: str, type_name: str, offered_qos: Sequence[Qos] = (),
-                  msgdef: str | None = None, digest: str | None = None) -> Connection:
+    def add_topic(
+        self,
+        topic: str,
+        type_name: str,
+        offered_qos: Sequence[Qos] = (),
+        msgdef: str | None = None,
+        digest: str | None = None,
+    ) -> Connection:
         """Register a topic. The definition comes from the type registry unless given (as
         read from another bag). Raises UnknownTypeError for a type without a definition."""
         if topic in self.connections:
@@ -107,8 +125,9 @@ class BagWriter:
         if msgdef is None or not digest:
             type_name = self.types.ensure(type_name)
             msgdef, digest = self.types.definition(type_name)
-        conn = self._writer.add_connection(topic, type_name, msgdef=msgdef, rihs01=digest,
-                                           offered_qos_profiles=list(offered_qos))
+        conn = self._writer.add_connection(
+            topic, type_name, msgdef=msgdef, rihs01=digest, offered_qos_profiles=list(offered_qos)
+        )
         self.connections[topic] = conn
         self.counts[topic] = 0
         return conn
@@ -137,7 +156,7 @@ class BagWriter:
             self.is_open = False
             self._writer.abort()
 
-    def __enter__(self) -> "BagWriter":
+    def __enter__(self) -> BagWriter:
         return self.open()
 
     def __exit__(self, exc_type, exc, tb) -> None:

@@ -5,6 +5,7 @@ the stamp, with no computation. Three of these in a row are the baseline hops.
 
     python -m mns_ros.bench._relay IN OUT KIND     (KIND: retina, code, mirror)
 """
+
 from __future__ import annotations
 
 import sys
@@ -13,9 +14,9 @@ import sys
 def main(argv=None) -> int:
     import rclpy
     from mns_msgs.msg import Keypoints, SparseCode
-    from ..ros.spin import spin_until_stopped
 
     from ..ros.qos import STREAM
+    from ..ros.spin import spin_until_stopped
 
     topic_in, topic_out, kind = (argv or sys.argv[1:])[:3]
     rclpy.init()
@@ -27,12 +28,24 @@ def main(argv=None) -> int:
 
     def relay(msg) -> None:
         if kind == "retina":
-            out = Keypoints(actor=msg.actor, perspective=msg.perspective, sequence_id=msg.sequence_id,
-                            step=msg.step, retina=[0.0] * 40)
+            out = Keypoints(
+                actor=msg.actor,
+                perspective=msg.perspective,
+                sequence_id=msg.sequence_id,
+                step=msg.step,
+                retina=[0.0] * 40,
+            )
         else:
-            out = SparseCode(area="F5" if kind == "mirror" else "STSp", rows=12, cols=12, k=16,
-                             active=list(range(16)), activations=[0.0] * n_act,
-                             sequence_id=msg.sequence_id, step=msg.step)
+            out = SparseCode(
+                area="F5" if kind == "mirror" else "STSp",
+                rows=12,
+                cols=12,
+                k=16,
+                active=list(range(16)),
+                activations=[0.0] * n_act,
+                sequence_id=msg.sequence_id,
+                step=msg.step,
+            )
         out.header.stamp = msg.header.stamp
         pub.publish(out)
 

@@ -13,6 +13,7 @@ the demonstrator grasps back to back; simulated seconds per wall second from /cl
 
 Floors (issue 6): median <= 5 ms, p99 <= 20 ms, and at most 3x the bare hops.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,20 +29,37 @@ STEP_NS = 80_000_000
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--run", metavar="RUN_DIR", help="trained run the nodes load (default: the shipped run; "
-                   "without one, a tiny run made for the bench: the sizes are the thesis's)")
-    p.add_argument("--samples", type=int, default=600, metavar="N", help="latency samples of each chain (default 600)")
-    p.add_argument("--seconds", type=float, default=10.0, metavar="S",
-                   help="seconds the real-time factor is measured over (default 10)")
+    p.add_argument(
+        "--run",
+        metavar="RUN_DIR",
+        help="trained run the nodes load (default: the shipped run; "
+        "without one, a tiny run made for the bench: the sizes are the thesis's)",
+    )
+    p.add_argument(
+        "--samples",
+        type=int,
+        default=600,
+        metavar="N",
+        help="latency samples of each chain (default 600)",
+    )
+    p.add_argument(
+        "--seconds",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="seconds the real-time factor is measured over (default 10)",
+    )
 
 
 def _run_dir(args, tmp: str):
     from ..nodes._common import shipped_run_dir
     from ..pipeline.rundir import RunDir
+
     path = args.run or shipped_run_dir()
     if args.run or os.path.isdir(path):
         return RunDir(path).validate(), "given" if args.run else "shipped"
     from ..pipeline.plumbing import plumbing_run
+
     return plumbing_run(os.path.join(tmp, "run")), "tiny (made for the bench)"
 
 
@@ -52,6 +70,7 @@ def _keypoints_track(n: int):
 
     from ..motor.executive import HOME
     from ..sim.arm import ArmSim
+
     sim = ArmSim(demonstrator=True)
     sim.set_perspective(90.0)
     sim.reset(HOME)
@@ -65,6 +84,7 @@ def _keypoints_track(n: int):
 
 def _percentile(values, q):
     import numpy as np
+
     return float(np.percentile(np.asarray(values), q))
 
 
@@ -75,9 +95,12 @@ class Chain:
         from mns_msgs.msg import GraspEvent, Keypoints, SparseCode
 
         from ..ros.qos import EVENTS, STREAM
+
         self.node, self.executor = node, executor
         self.pub = node.create_publisher(Keypoints, topic_in, STREAM)
-        self.pub_event = node.create_publisher(GraspEvent, "/mns/grasp_event", EVENTS) if events else None
+        self.pub_event = (
+            node.create_publisher(GraspEvent, "/mns/grasp_event", EVENTS) if events else None
+        )
         self.sub = node.create_subscription(SparseCode, topic_out, self._on_answer, STREAM)
         self.answers: dict[int, float] = {}
         self.latencies: list[float] = []
@@ -88,17 +111,25 @@ class Chain:
 
     def _on_answer(self, msg) -> None:
         if not msg.final:
-            self.answers[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = time.perf_counter()
+            self.answers[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = (
+                time.perf_counter()
+            )
 
     def connected(self) -> bool:
-        return self.pub.get_subscription_count() > 0 and self.sub.get_publisher_count() > 0 and (
-            self.pub_event is None or self.pub_event.get_subscription_count() >= 2)
+        return (
+            self.pub.get_subscription_count() > 0
+            and self.sub.get_publisher_count() > 0
+            and (self.pub_event is None or self.pub_event.get_subscription_count() >= 2)
+        )
 
     def _event(self, phase: int, steps: int = 0) -> None:
         from ..nodes._common import time_msg
+
         if self.pub_event is None:
             return
-        ev = self._GraspEvent(phase=phase, grasp=1, actor=1, perspective=90, sequence_id=self.seq, steps=steps)
+        ev = self._GraspEvent(
+            phase=phase, grasp=1, actor=1, perspective=90, sequence_id=self.seq, steps=steps
+        )
         ev.header.stamp = time_msg(self.t_ns if phase == 0 else self.t_ns - STEP_NS)
         self.pub_event.publish(ev)
 
@@ -118,7 +149,9 @@ class Chain:
                 if record:
                     raise RuntimeError(f"no answer on {self.sub.topic_name} within {timeout:g} s")
                 if time.monotonic() - self.started > 60:
-                    raise RuntimeError(f"the chain to {self.sub.topic_name} never answered within 60 s")
+                    raise RuntimeError(
+                        f"the chain to {self.sub.topic_name} never answered within 60 s"
+                    )
             if record:
                 self.latencies.append(latency)
         self._event(1, len(track))
@@ -127,6 +160,7 @@ class Chain:
         from geometry_msgs.msg import Point
 
         from ..nodes._common import time_msg
+
         msg = self._Keypoints(actor=1, perspective=90, sequence_id=0, step=0)
         msg.header.stamp = time_msg(self.t_ns)
         msg.header.frame_id = "world"
@@ -148,8 +182,12 @@ def _latency(args, rd, tmp: str) -> dict:
     from ..ros.launcher import GraphProcesses, start_and_wait
     from ..ros.procs import start_python, stop
 
-    graph = GraphProcesses(select(["camera", "stsp", "bal_pf"]), os.path.join(tmp, "logs"), default_params_file(),
-                           {n: {"run_dir": str(rd.path)} for n in ("camera", "stsp", "bal_pf")})   # defaults: pictures on
+    graph = GraphProcesses(
+        select(["camera", "stsp", "bal_pf"]),
+        os.path.join(tmp, "logs"),
+        default_params_file(),
+        {n: {"run_dir": str(rd.path)} for n in ("camera", "stsp", "bal_pf")},
+    )  # defaults: pictures on
     relays = []
     rclpy.init()
     node = rclpy.create_node(f"_mns_bench_graph_{os.getpid()}")
@@ -157,18 +195,23 @@ def _latency(args, rd, tmp: str) -> dict:
     executor.add_node(node)
     try:
         start_and_wait(graph, node, 90.0)
-        for a, b, kind in (("/bench/keypoints", "/bench/retina", "retina"), ("/bench/retina", "/bench/code", "code"),
-                           ("/bench/code", "/bench/mirror", "mirror")):
+        for a, b, kind in (
+            ("/bench/keypoints", "/bench/retina", "retina"),
+            ("/bench/retina", "/bench/code", "code"),
+            ("/bench/code", "/bench/mirror", "mirror"),
+        ):
             relays.append(start_python(["mns_ros.bench._relay", a, b, kind]))
-        chains = {"graph": Chain(node, executor, "/arm/keypoints", "/f5/mirror", events=True),
-                  "bare": Chain(node, executor, "/bench/keypoints", "/bench/mirror", events=False)}
+        chains = {
+            "graph": Chain(node, executor, "/arm/keypoints", "/f5/mirror", events=True),
+            "bare": Chain(node, executor, "/bench/keypoints", "/bench/mirror", events=False),
+        }
         deadline = time.monotonic() + 60
         while not all(c.connected() for c in chains.values()):
             if time.monotonic() > deadline:
                 raise RuntimeError("the latency chains did not connect within 60 s")
             executor.spin_once(timeout_sec=0.05)
         track = _keypoints_track(30)
-        for c in chains.values():                   # warm-up: discovery settles, caches fill
+        for c in chains.values():  # warm-up: discovery settles, caches fill
             c.sequence(track, record=False)
         while min(len(c.latencies) for c in chains.values()) < args.samples:
             for c in chains.values():
@@ -181,8 +224,13 @@ def _latency(args, rd, tmp: str) -> dict:
             stop(r)
         graph.stop()
     g, b = chains["graph"].latencies, chains["bare"].latencies
-    return dict(latency_median_ms=_percentile(g, 50), latency_p99_ms=_percentile(g, 99),
-                bare_median_ms=_percentile(b, 50), bare_p99_ms=_percentile(b, 99), samples=len(g))
+    return dict(
+        latency_median_ms=_percentile(g, 50),
+        latency_p99_ms=_percentile(g, 99),
+        bare_median_ms=_percentile(b, 50),
+        bare_p99_ms=_percentile(b, 99),
+        samples=len(g),
+    )
 
 
 def _realtime(args, rd, tmp: str) -> dict:
@@ -200,8 +248,12 @@ def _realtime(args, rd, tmp: str) -> dict:
     rclpy.init()
     node = rclpy.create_node(f"_mns_bench_rtf_{os.getpid()}")
     clock: list[tuple[float, float]] = []
-    node.create_subscription(Clock, "/clock", lambda m: clock.append(
-        (time.perf_counter(), m.clock.sec + m.clock.nanosec * 1e-9)), STREAM)
+    node.create_subscription(
+        Clock,
+        "/clock",
+        lambda m: clock.append((time.perf_counter(), m.clock.sec + m.clock.nanosec * 1e-9)),
+        STREAM,
+    )
     grasps = 0
     try:
         start_and_wait(graph, node, 90.0)
@@ -216,7 +268,9 @@ def _realtime(args, rd, tmp: str) -> dict:
             grasps += 1
         dead = graph.dead()
         if dead:
-            raise RuntimeError(f"node {dead[0].spec.name} exited during the measurement (log: {dead[0].log_path})")
+            raise RuntimeError(
+                f"node {dead[0].spec.name} exited during the measurement (log: {dead[0].log_path})"
+            )
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
@@ -228,6 +282,7 @@ def _realtime(args, rd, tmp: str) -> dict:
 def run(args: argparse.Namespace) -> dict:
     from ..cli._errors import CliError
     from ..pipeline.rundir import RunDirError
+
     if args.samples < 10 or args.seconds <= 0:
         raise CliError("--samples must be >= 10 and --seconds > 0")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -241,28 +296,52 @@ def run(args: argparse.Namespace) -> dict:
             result.update(_realtime(args, rd, tmp))
         except RuntimeError as exc:
             raise CliError(str(exc), code=1) from None
-    result.update(hops=HOPS, run=which,
-                  ratio_median=result["latency_median_ms"] / result["bare_median_ms"],
-                  ratio_p99=result["latency_p99_ms"] / result["bare_p99_ms"],
-                  floors=dict(median_ms=FLOOR_MEDIAN_MS, p99_ms=FLOOR_P99_MS, ratio=FLOOR_RATIO))
-    result["meets_floors"] = bool(result["latency_median_ms"] <= FLOOR_MEDIAN_MS
-                                  and result["latency_p99_ms"] <= FLOOR_P99_MS
-                                  and result["ratio_median"] <= FLOOR_RATIO and result["ratio_p99"] <= FLOOR_RATIO)
+    result.update(
+        hops=HOPS,
+        run=which,
+        ratio_median=result["latency_median_ms"] / result["bare_median_ms"],
+        ratio_p99=result["latency_p99_ms"] / result["bare_p99_ms"],
+        floors=dict(median_ms=FLOOR_MEDIAN_MS, p99_ms=FLOOR_P99_MS, ratio=FLOOR_RATIO),
+    )
+    result["meets_floors"] = bool(
+        result["latency_median_ms"] <= FLOOR_MEDIAN_MS
+        and result["latency_p99_ms"] <= FLOOR_P99_MS
+        and result["ratio_median"] <= FLOOR_RATIO
+        and result["ratio_p99"] <= FLOOR_RATIO
+    )
     return result
 
 
 def rows(r: dict) -> list[tuple[str, str, str]]:
-    ok = lambda b: "ok" if b else "BELOW FLOOR"      # noqa: E731
+    ok = lambda b: "ok" if b else "BELOW FLOOR"
     return [
-        ("latency median (keypoints -> /f5/mirror)", f"{r['latency_median_ms']:.2f} ms",
-         f"floor {FLOOR_MEDIAN_MS:g} ms: {ok(r['latency_median_ms'] <= FLOOR_MEDIAN_MS)}"),
-        ("latency p99", f"{r['latency_p99_ms']:.2f} ms", f"floor {FLOOR_P99_MS:g} ms: {ok(r['latency_p99_ms'] <= FLOOR_P99_MS)}"),
+        (
+            "latency median (keypoints -> /f5/mirror)",
+            f"{r['latency_median_ms']:.2f} ms",
+            f"floor {FLOOR_MEDIAN_MS:g} ms: {ok(r['latency_median_ms'] <= FLOOR_MEDIAN_MS)}",
+        ),
+        (
+            "latency p99",
+            f"{r['latency_p99_ms']:.2f} ms",
+            f"floor {FLOOR_P99_MS:g} ms: {ok(r['latency_p99_ms'] <= FLOOR_P99_MS)}",
+        ),
         (f"bare rclpy, {r['hops']} hops: median", f"{r['bare_median_ms']:.2f} ms", ""),
         ("bare rclpy p99", f"{r['bare_p99_ms']:.2f} ms", ""),
-        ("graph / bare: median", f"{r['ratio_median']:.2f}x", f"floor {FLOOR_RATIO:g}x: {ok(r['ratio_median'] <= FLOOR_RATIO)}"),
-        ("graph / bare: p99", f"{r['ratio_p99']:.2f}x", f"floor {FLOOR_RATIO:g}x: {ok(r['ratio_p99'] <= FLOOR_RATIO)}"),
+        (
+            "graph / bare: median",
+            f"{r['ratio_median']:.2f}x",
+            f"floor {FLOOR_RATIO:g}x: {ok(r['ratio_median'] <= FLOOR_RATIO)}",
+        ),
+        (
+            "graph / bare: p99",
+            f"{r['ratio_p99']:.2f}x",
+            f"floor {FLOOR_RATIO:g}x: {ok(r['ratio_p99'] <= FLOOR_RATIO)}",
+        ),
         ("samples per chain", str(r["samples"]), ""),
-        ("simulator real-time factor, whole graph", f"{r['realtime_factor']:.2f}",
-         f"arm_sim free-running, {r['rtf_grasps']} observed grasps in {r['rtf_seconds']:.1f} s"),
+        (
+            "simulator real-time factor, whole graph",
+            f"{r['realtime_factor']:.2f}",
+            f"arm_sim free-running, {r['rtf_grasps']} observed grasps in {r['rtf_seconds']:.1f} s",
+        ),
         ("run", r["run"], ""),
     ]

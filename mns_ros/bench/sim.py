@@ -9,6 +9,7 @@ same state:
 Reports steps/s for both (medians of alternating blocks), our overhead over bare (median
 of the pairwise ratios), and the real-time factor (simulated seconds per wall second). Floors (issue 4): realtime_factor >= 10, overhead <= 20 %.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -21,18 +22,29 @@ FLOOR_OVERHEAD = 0.20
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seconds", type=float, default=0.5, metavar="S",
-                        help="wall time of one measurement block (default 0.5)")
-    parser.add_argument("--repeats", type=int, default=8, metavar="N",
-                        help="bare/ours block pairs, alternating so both see the same load; "
-                             "medians are reported (default 8)")
+    parser.add_argument(
+        "--seconds",
+        type=float,
+        default=0.5,
+        metavar="S",
+        help="wall time of one measurement block (default 0.5)",
+    )
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=8,
+        metavar="N",
+        help="bare/ours block pairs, alternating so both see the same load; "
+        "medians are reported (default 8)",
+    )
 
 
 def _holding_sim():
+    from ..motor.executive import HOME
     from ..sim import kinematics as kin
     from ..sim import tasks
     from ..sim.arm import ArmSim
-    from ..motor.executive import HOME
+
     sim = ArmSim()
     pl = tasks.Placement("power", tasks.WORKSPACE_CENTRE, (0.026, 0.05), 0.0)
     sim.reset(HOME)
@@ -41,7 +53,11 @@ def _holding_sim():
     q_g, _ = kin.solve_ik(T["grasp"].point, T["grasp"].position, T["grasp"].rotation, HOME[:7])
     q_l, _ = kin.solve_ik(T["lift"].point, T["lift"].position, T["lift"].rotation, q_g)
     pre = tasks.preshape("power")
-    closure = np.clip(np.radians(tasks.REFERENCE_CLOSURE_DEG["power"]), kin.JOINT_RANGE[7:, 0], kin.JOINT_RANGE[7:, 1])
+    closure = np.clip(
+        np.radians(tasks.REFERENCE_CLOSURE_DEG["power"]),
+        kin.JOINT_RANGE[7:, 0],
+        kin.JOINT_RANGE[7:, 1],
+    )
     sim.set_posture(np.concatenate([q_g, pre]))
     for k in range(1, 7):
         sim.set_targets(np.concatenate([q_g, pre + (closure - pre) * k / 6]))
@@ -55,6 +71,7 @@ def _holding_sim():
 
 def run(args: argparse.Namespace) -> dict:
     import mujoco
+
     sim, closure, q_l = _holding_sim()
     m, d = sim.model, sim.data
     contacts = int(sim.contacts().sum())
@@ -62,7 +79,7 @@ def run(args: argparse.Namespace) -> dict:
     start = mujoco.MjData(m)
     mujoco.mj_copyData(start, m, d)
     target = np.concatenate([q_l, closure])
-    n_ctrl = 50                              # control steps per timed block
+    n_ctrl = 50  # control steps per timed block
 
     def bare(seconds: float) -> float:
         mujoco.mj_copyData(d, m, start)
@@ -86,22 +103,30 @@ def run(args: argparse.Namespace) -> dict:
         return n / (time.perf_counter() - t0)
 
     b, o = [], []
-    for _ in range(max(1, args.repeats)):         # alternate, so both see the same load
+    for _ in range(max(1, args.repeats)):  # alternate, so both see the same load
         b.append(bare(args.seconds))
         o.append(ours(args.seconds))
     b, o = np.array(b), np.array(o)
     bare_rate, our_rate = float(np.median(b)), float(np.median(o))
-    overhead = float(np.median(b / o)) - 1.0      # pairwise: each pair shares its moment's load
+    overhead = float(np.median(b / o)) - 1.0  # pairwise: each pair shares its moment's load
     mujoco.mj_copyData(d, m, start)
     sim.step(13)
     still_held = sim.object_state().position[2] > held - 0.01
     dt = float(m.opt.timestep)
-    result = dict(steps_per_s=our_rate, bare_steps_per_s=bare_rate,
-                  realtime_factor=our_rate * dt, bare_realtime_factor=bare_rate * dt,
-                  overhead=overhead, timestep=dt, substeps=sim.substeps,
-                  contacts_hand_object=contacts, object_held=bool(still_held),
-                  floors=dict(realtime_factor=FLOOR_REALTIME, overhead=FLOOR_OVERHEAD))
-    result["meets_floors"] = bool(result["realtime_factor"] >= FLOOR_REALTIME
-                                  and result["overhead"] <= FLOOR_OVERHEAD)
+    result = dict(
+        steps_per_s=our_rate,
+        bare_steps_per_s=bare_rate,
+        realtime_factor=our_rate * dt,
+        bare_realtime_factor=bare_rate * dt,
+        overhead=overhead,
+        timestep=dt,
+        substeps=sim.substeps,
+        contacts_hand_object=contacts,
+        object_held=bool(still_held),
+        floors=dict(realtime_factor=FLOOR_REALTIME, overhead=FLOOR_OVERHEAD),
+    )
+    result["meets_floors"] = bool(
+        result["realtime_factor"] >= FLOOR_REALTIME and result["overhead"] <= FLOOR_OVERHEAD
+    )
     sim.close()
     return result

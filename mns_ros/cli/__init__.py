@@ -4,6 +4,7 @@ Every module of this package whose name does not start with '_' is a verb: it de
 ``register(subparsers)`` (and optionally ``ORDER``, its place in ``mns --help``) and imports
 anything heavy (rclpy, mujoco, numba) inside its handlers, so ``mns --help`` stays fast.
 Handlers return an exit status or raise :class:`CliError`, which is printed as one line."""
+
 from __future__ import annotations
 
 import argparse
@@ -16,7 +17,6 @@ from .. import __version__
 from ._errors import CliError
 
 
-
 def verb_modules() -> list:
     """The verb modules, in the order `mns --help` lists them."""
     names = [m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_")]
@@ -27,14 +27,15 @@ def verb_modules() -> list:
 class _Parser(argparse.ArgumentParser):
     """argparse prints usage plus the error; we print one line and point at --help."""
 
-    def error(self, message: str) -> None:  # noqa: D102 (argparse API)
+    def error(self, message: str) -> None:
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="mns",
-        description="mns_ros: the robotic mirror-neuron-system model (Rebrova 2013) on ROS 2.")
+        description="mns_ros: the robotic mirror-neuron-system model (Rebrova 2013) on ROS 2.",
+    )
     parser.add_argument("--version", action="version", version=f"mns {__version__}")
     sub = parser.add_subparsers(dest="verb", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -59,11 +60,14 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
-    except Exception as exc:  # noqa: BLE001 - last resort: one line unless debugging
+    except Exception as exc:
         if os.environ.get("MNS_DEBUG"):
             raise
-        print(f"{prog}: internal error: {type(exc).__name__}: {exc} "
-              f"(set MNS_DEBUG=1 for the traceback)", file=sys.stderr)
+        print(
+            f"{prog}: internal error: {type(exc).__name__}: {exc} "
+            f"(set MNS_DEBUG=1 for the traceback)",
+            file=sys.stderr,
+        )
         return 1
     return int(status or 0)
 

@@ -1,15 +1,17 @@
 """Argument types shared by the verbs, so that every bad number reads the same way."""
+
 from __future__ import annotations
 
 import argparse
 import math
-from typing import Callable
+from collections.abc import Callable
 
 _NAMES = {int: "integer", float: "number"}
 
 
 def positive(kind: type = float) -> Callable[[str], int | float]:
     """An argparse ``type``: a finite number of ``kind`` (int or float) above zero."""
+
     def parse(text: str):
         try:
             value = kind(text)
@@ -18,6 +20,7 @@ def positive(kind: type = float) -> Callable[[str], int | float]:
         if value is None or not value > 0 or not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"expected a positive {_NAMES[kind]}, got {text!r}")
         return value
+
     parse.__name__ = f"positive_{kind.__name__}"
     return parse
 

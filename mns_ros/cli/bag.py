@@ -1,5 +1,6 @@
 """``mns bag info | grasps | recover``: inspect bags (topics, types, counts, duration, and
 the grasps from their GraspEvent messages) and finish bags a killed recorder left."""
+
 from __future__ import annotations
 
 import argparse
@@ -12,44 +13,73 @@ ORDER = 61
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("bag", help="inspect bags and recover unfinished ones",
-                       description="Inspect rosbag2 bags (as ros2 bag info, plus the grasps they "
-                                   "contain) and finish bags whose recorder was killed.")
+    p = sub.add_parser(
+        "bag",
+        help="inspect bags and recover unfinished ones",
+        description="Inspect rosbag2 bags (as ros2 bag info, plus the grasps they "
+        "contain) and finish bags whose recorder was killed.",
+    )
     verbs = p.add_subparsers(dest="bag_verb", metavar="VERB", parser_class=type(p))
     verbs.required = True
 
     q = verbs.add_parser("info", help="topics, types, counts, duration and grasps of a bag")
     q.add_argument("bag", metavar="BAG", help="bag directory (or one .mcap/.db3 file)")
     q.add_argument("--json", action="store_true", help="print one JSON document")
-    q.add_argument("--events", default=None, metavar="TOPIC",
-                   help="topic of the mns_msgs/msg/GraspEvent messages (default /mns/grasp_event)")
+    q.add_argument(
+        "--events",
+        default=None,
+        metavar="TOPIC",
+        help="topic of the mns_msgs/msg/GraspEvent messages (default /mns/grasp_event)",
+    )
     q.set_defaults(func=cmd_info)
 
-    q = verbs.add_parser("grasps", help="each grasp with the messages recorded during it",
-                         description="List the grasps of a bag (START..END of each sequence_id) "
-                                     "with the number of messages of each topic that belong to "
-                                     "it. Exit 2 if the bag has no grasp events.")
+    q = verbs.add_parser(
+        "grasps",
+        help="each grasp with the messages recorded during it",
+        description="List the grasps of a bag (START..END of each sequence_id) "
+        "with the number of messages of each topic that belong to "
+        "it. Exit 2 if the bag has no grasp events.",
+    )
     q.add_argument("bag", metavar="BAG")
-    q.add_argument("--topics", nargs="+", metavar="TOPIC",
-                   help="topics to attribute (default: every topic of the bag)")
-    q.add_argument("--events", default=None, metavar="TOPIC",
-                   help="topic of the grasp events (default /mns/grasp_event)")
+    q.add_argument(
+        "--topics",
+        nargs="+",
+        metavar="TOPIC",
+        help="topics to attribute (default: every topic of the bag)",
+    )
+    q.add_argument(
+        "--events",
+        default=None,
+        metavar="TOPIC",
+        help="topic of the grasp events (default /mns/grasp_event)",
+    )
     q.add_argument("--json", action="store_true", help="print one JSON document")
     q.set_defaults(func=cmd_grasps)
 
-    q = verbs.add_parser("recover", help="write a finished copy of an unfinished or damaged bag",
-                         description="Read every complete message of a bag from its storage files "
-                                     "(ignoring metadata.yaml) and write them into a new finished "
-                                     "bag. The original is left as it is.")
+    q = verbs.add_parser(
+        "recover",
+        help="write a finished copy of an unfinished or damaged bag",
+        description="Read every complete message of a bag from its storage files "
+        "(ignoring metadata.yaml) and write them into a new finished "
+        "bag. The original is left as it is.",
+    )
     q.add_argument("bag", metavar="BAG")
-    q.add_argument("-o", "--output", metavar="OUT", help="new bag directory (default BAG_recovered)")
-    q.add_argument("-s", "--storage", choices=("mcap", "sqlite3"), default=None,
-                   help="storage of the new bag (default: as the original)")
+    q.add_argument(
+        "-o", "--output", metavar="OUT", help="new bag directory (default BAG_recovered)"
+    )
+    q.add_argument(
+        "-s",
+        "--storage",
+        choices=("mcap", "sqlite3"),
+        default=None,
+        help="storage of the new bag (default: as the original)",
+    )
     q.set_defaults(func=cmd_recover)
 
 
 def _open(path: str):
     from ..bags.reader import BagError, open_bag
+
     try:
         return open_bag(path)
     except BagError as exc:
@@ -66,7 +96,10 @@ def _size(n: int) -> str:
 
 def _when(ns: int) -> str:
     s = ns / 1e9
-    return time.strftime("%b %d %Y %H:%M:%S", time.localtime(s)) + f".{int(ns % 1_000_000_000) // 1_000_000:03d} ({s:.3f})"
+    return (
+        time.strftime("%b %d %Y %H:%M:%S", time.localtime(s))
+        + f".{int(ns % 1_000_000_000) // 1_000_000:03d} ({s:.3f})"
+    )
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -81,18 +114,35 @@ def cmd_info(args: argparse.Namespace) -> int:
     except BagError as exc:
         raise CliError(str(exc)) from None
     if args.json:
-        doc = {"path": str(bag.path), "storage": bag.storage, "finished": bag.finished,
-               "note": bag.note, "files": [f.name for f in bag.files], "size_bytes": bag.size_bytes,
-               "ros_distro": bag.ros_distro, "message_count": bag.message_count,
-               "start_ns": bag.start_ns, "end_ns": bag.end_ns, "duration_s": bag.duration_ns / 1e9,
-               "topics": [{"name": t.name, "type": t.type, "count": t.count,
-                           "serialization_format": t.serialization_format, "type_hash": t.digest,
-                           "offered_qos": [qos_to_dict(q) for q in t.offered_qos]}
-                          for t in bag.topics.values()],
-               "grasp_event_topic": events, "grasps": [g.to_dict() for g in found]}
+        doc = {
+            "path": str(bag.path),
+            "storage": bag.storage,
+            "finished": bag.finished,
+            "note": bag.note,
+            "files": [f.name for f in bag.files],
+            "size_bytes": bag.size_bytes,
+            "ros_distro": bag.ros_distro,
+            "message_count": bag.message_count,
+            "start_ns": bag.start_ns,
+            "end_ns": bag.end_ns,
+            "duration_s": bag.duration_ns / 1e9,
+            "topics": [
+                {
+                    "name": t.name,
+                    "type": t.type,
+                    "count": t.count,
+                    "serialization_format": t.serialization_format,
+                    "type_hash": t.digest,
+                    "offered_qos": [qos_to_dict(q) for q in t.offered_qos],
+                }
+                for t in bag.topics.values()
+            ],
+            "grasp_event_topic": events,
+            "grasps": [g.to_dict() for g in found],
+        }
         print(json.dumps(doc, indent=2))
         return 0
-    label = lambda name: f"{name + ':':<19}"  # noqa: E731
+    label = lambda name: f"{name + ':':<19}"
     print(label("Files") + ", ".join(f.name for f in bag.files))
     print(label("Bag size") + _size(bag.size_bytes))
     print(label("Storage id") + bag.storage)
@@ -106,9 +156,11 @@ def cmd_info(args: argparse.Namespace) -> int:
     print(label("Messages") + str(bag.message_count))
     first = True
     for t in bag.topics.values():
-        print((label("Topic information") if first else " " * 19)
-              + f"Topic: {t.name} | Type: {t.type} | Count: {t.count} | "
-                f"Serialization Format: {t.serialization_format} | QoS: {describe(t.offered_qos)}")
+        print(
+            (label("Topic information") if first else " " * 19)
+            + f"Topic: {t.name} | Type: {t.type} | Count: {t.count} | "
+            f"Serialization Format: {t.serialization_format} | QoS: {describe(t.offered_qos)}"
+        )
         first = False
     if first:
         print(label("Topic information") + "none")
@@ -116,17 +168,25 @@ def cmd_info(args: argparse.Namespace) -> int:
     note = "" if events in bag.topics else f" (no topic {events})"
     print(label("Grasps") + f"{len(found)} ({complete} complete){note}")
     if found:
-        w = max(5, *(len(str(g.sequence_id)) for g in found))     # ids may be large (random start)
-        print(f"  {'seq':>{w}}  {'grasp':<10} {'actor':<6} {'view':>4}  {'start_s':>8}  {'length_s':>8}  "
-              f"{'steps':>5}  success")
+        w = max(5, *(len(str(g.sequence_id)) for g in found))  # ids may be large (random start)
+        print(
+            f"  {'seq':>{w}}  {'grasp':<10} {'actor':<6} {'view':>4}  {'start_s':>8}  {'length_s':>8}  "
+            f"{'steps':>5}  success"
+        )
         for g in found:
             start = "-" if g.start_ns is None else f"{(g.start_ns - bag.start_ns) / 1e9:.3f}"
             length = "-" if not g.complete else f"{(g.end_ns - g.start_ns) / 1e9:.3f}"
             steps = "-" if g.steps is None else str(g.steps)
             ok = "-" if g.success is None else ("yes" if g.success else "no")
-            tail = "" if g.complete else ("  (no END)" if g.start_event is not None else "  (no START)")
-            print(f"  {g.sequence_id:>{w}}  {g.grasp:<10} {g.actor:<6} {g.perspective:>4}  {start:>8}  "
-                  f"{length:>8}  {steps:>5}  {ok}{tail}")
+            tail = (
+                ""
+                if g.complete
+                else ("  (no END)" if g.start_event is not None else "  (no START)")
+            )
+            print(
+                f"  {g.sequence_id:>{w}}  {g.grasp:<10} {g.actor:<6} {g.perspective:>4}  {start:>8}  "
+                f"{length:>8}  {steps:>5}  {ok}{tail}"
+            )
     return 0
 
 
@@ -142,17 +202,34 @@ def cmd_grasps(args: argparse.Namespace) -> int:
     except BagError as exc:
         raise CliError(str(exc)) from None
     if args.json:
-        print(json.dumps({"path": str(bag.path), "topics": topics, "grasps": [
-            {**s.grasp.to_dict(), "messages": {t: len(v) for t, v in s.messages.items()}}
-            for s in seqs]}, indent=2))
+        print(
+            json.dumps(
+                {
+                    "path": str(bag.path),
+                    "topics": topics,
+                    "grasps": [
+                        {
+                            **s.grasp.to_dict(),
+                            "messages": {t: len(v) for t, v in s.messages.items()},
+                        }
+                        for s in seqs
+                    ],
+                },
+                indent=2,
+            )
+        )
         return 0
     width = max([len(t) for t in topics] + [5])
     for s in seqs:
         g = s.grasp
-        state = "complete" if g.complete else ("no END" if g.start_event is not None else "no START")
-        print(f"grasp {g.sequence_id}: {g.grasp}, actor {g.actor}, {g.perspective} deg, "
-              f"steps {g.steps if g.steps is not None else '-'}, "
-              f"success {'-' if g.success is None else ('yes' if g.success else 'no')} ({state})")
+        state = (
+            "complete" if g.complete else ("no END" if g.start_event is not None else "no START")
+        )
+        print(
+            f"grasp {g.sequence_id}: {g.grasp}, actor {g.actor}, {g.perspective} deg, "
+            f"steps {g.steps if g.steps is not None else '-'}, "
+            f"success {'-' if g.success is None else ('yes' if g.success else 'no')} ({state})"
+        )
         for t in topics:
             print(f"  {t:<{width}}  {len(s.messages[t])} messages")
     return 0
@@ -167,6 +244,8 @@ def cmd_recover(args: argparse.Namespace) -> int:
     except (BagError, ValueError) as exc:
         raise CliError(str(exc)) from None
     print(f"read {args.bag}: {old.note}")
-    print(f"wrote {new.path}: {new.message_count} messages on {len(new.topics)} topics, "
-          f"{new.duration_ns / 1e9:.3f} s, finished ({new.storage})")
+    print(
+        f"wrote {new.path}: {new.message_count} messages on {len(new.topics)} topics, "
+        f"{new.duration_ns / 1e9:.3f} s, finished ({new.storage})"
+    )
     return 0

@@ -1,5 +1,6 @@
 """``mns check``: is this machine ready? ROS 2 between processes for every mns_msgs type,
 MuJoCo physics, offscreen rendering. Prints a table; exit 1 if something essential fails."""
+
 from __future__ import annotations
 
 import argparse
@@ -12,11 +13,19 @@ ORDER = 90
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("check", help="check that ROS 2, mns_msgs and MuJoCo work here",
-                       description="Round-trip every mns_msgs type between two processes over "
-                                   "DDS, step MuJoCo, and try offscreen rendering.")
-    p.add_argument("--timeout", type=float, default=15.0, metavar="S",
-                   help="seconds to wait for each cross-process message (default 15)")
+    p = sub.add_parser(
+        "check",
+        help="check that ROS 2, mns_msgs and MuJoCo work here",
+        description="Round-trip every mns_msgs type between two processes over "
+        "DDS, step MuJoCo, and try offscreen rendering.",
+    )
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=15.0,
+        metavar="S",
+        help="seconds to wait for each cross-process message (default 15)",
+    )
     p.set_defaults(func=run)
 
 
@@ -42,8 +51,9 @@ def ros_round_trips(timeout: float) -> list[tuple[str, bool, str]]:
                 if not poll_until(lambda: node.count_publishers(topic) > 0, timeout):
                     results.append((type_name, False, f"no publisher discovered in {timeout:g} s"))
                     continue
-                sub = node.create_subscription(import_type(type_name), topic, got.append,
-                                               subscription_qos(node, topic))
+                sub = node.create_subscription(
+                    import_type(type_name), topic, got.append, subscription_qos(node, topic)
+                )
                 ok = poll_until(lambda: bool(got), timeout, node)
                 dt = time.monotonic() - t0
                 if not ok:
@@ -51,7 +61,9 @@ def ros_round_trips(timeout: float) -> list[tuple[str, bool, str]]:
                 elif not same_message(got[0], sample_message(type_name)):
                     results.append((type_name, False, "message arrived changed"))
                 else:
-                    results.append((type_name, True, f"pid {child.pid} -> pid {os.getpid()} in {dt:.2f} s"))
+                    results.append(
+                        (type_name, True, f"pid {child.pid} -> pid {os.getpid()} in {dt:.2f} s")
+                    )
             finally:
                 if sub is not None:
                     node.destroy_subscription(sub)
@@ -62,24 +74,34 @@ def ros_round_trips(timeout: float) -> list[tuple[str, bool, str]]:
 
 def mujoco_check() -> tuple[bool, str]:
     import mujoco
+
     model = mujoco.MjModel.from_xml_string(
         "<mujoco><worldbody><body pos='0 0 1'><freejoint/><geom size='0.1'/></body>"
-        "<geom type='plane' size='1 1 .1'/></worldbody></mujoco>")
+        "<geom type='plane' size='1 1 .1'/></worldbody></mujoco>"
+    )
     data = mujoco.MjData(model)
     for _ in range(500):
         mujoco.mj_step(model, data)
-    return bool(data.qpos[2] < 0.2), f"mujoco {mujoco.__version__}: a ball fell to z={data.qpos[2]:.3f} m"
+    return bool(
+        data.qpos[2] < 0.2
+    ), f"mujoco {mujoco.__version__}: a ball fell to z={data.qpos[2]:.3f} m"
 
 
 def render_check() -> tuple[bool, str]:
     try:
         import mujoco
-        model = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='0.1'/></worldbody></mujoco>")
+
+        model = mujoco.MjModel.from_xml_string(
+            "<mujoco><worldbody><geom size='0.1'/></worldbody></mujoco>"
+        )
         with mujoco.Renderer(model, 48, 64) as renderer:
             renderer.update_scene(mujoco.MjData(model))
             pixels = renderer.render()
-        return True, f"MUJOCO_GL={os.environ['MUJOCO_GL']}: rendered {pixels.shape[1]}x{pixels.shape[0]}"
-    except Exception as exc:  # noqa: BLE001 - rendering is optional; report why
+        return (
+            True,
+            f"MUJOCO_GL={os.environ['MUJOCO_GL']}: rendered {pixels.shape[1]}x{pixels.shape[0]}",
+        )
+    except Exception as exc:
         return False, f"MUJOCO_GL={os.environ.get('MUJOCO_GL')}: {type(exc).__name__}: {exc}"
 
 
@@ -94,8 +116,10 @@ def run(args: argparse.Namespace) -> int:
     ok, note = render_check()
     rows.append(("offscreen rendering (pictures only)", ok, note, False))
     width = max(len(r[0]) for r in rows)
-    print(f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')} "
-          f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '(unset: SUBNET)')}")
+    print(
+        f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')} "
+        f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '(unset: SUBNET)')}"
+    )
     for name, ok, note, _ in rows:
         print(f"{name:<{width}}  {'ok  ' if ok else 'FAIL'}  {note}")
     failed = [r[0] for r in rows if r[3] and not r[1]]

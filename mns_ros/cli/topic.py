@@ -1,5 +1,6 @@
 """``mns topic list | info | echo | hz | pub``: ros2cli's topic verbs, for machines without
 ros2cli. Types are resolved from the graph; mns_msgs and standard types both work."""
+
 from __future__ import annotations
 
 import argparse
@@ -17,16 +18,26 @@ DEFAULT_TYPE_TIMEOUT_S = 5.0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("topic", help="inspect and publish topics (like ros2 topic)",
-                       description="Inspect and publish ROS 2 topics, as ros2cli's 'ros2 topic'.")
+    p = sub.add_parser(
+        "topic",
+        help="inspect and publish topics (like ros2 topic)",
+        description="Inspect and publish ROS 2 topics, as ros2cli's 'ros2 topic'.",
+    )
     verbs = p.add_subparsers(dest="topic_verb", metavar="VERB", parser_class=type(p))
     verbs.required = True
 
     q = verbs.add_parser("list", help="list the topics in the graph")
     q.add_argument("-t", "--show-types", action="store_true", help="print each topic's type")
-    q.add_argument("-c", "--count-topics", action="store_true", help="print only the number of topics")
-    q.add_argument("--spin-time", type=float, default=1.0, metavar="S",
-                   help="seconds to let discovery find the graph (default 1.0)")
+    q.add_argument(
+        "-c", "--count-topics", action="store_true", help="print only the number of topics"
+    )
+    q.add_argument(
+        "--spin-time",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="seconds to let discovery find the graph (default 1.0)",
+    )
     q.set_defaults(func=cmd_list)
 
     q = verbs.add_parser("info", help="type and endpoints of a topic")
@@ -40,36 +51,66 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("type", nargs="?", help="message type (pkg/msg/Name); default: from the graph")
     q.add_argument("--once", action="store_true", help="print one message and exit")
     q.add_argument("--count", type=positive_int, metavar="N", help="print N messages and exit")
-    q.add_argument("--timeout", type=positive_float, metavar="S",
-                   help="give up (exit 1) if the topic or the messages do not come within S "
-                        f"seconds; without it, the type must be found within {DEFAULT_TYPE_TIMEOUT_S:g} s "
-                        "and messages are awaited forever")
+    q.add_argument(
+        "--timeout",
+        type=positive_float,
+        metavar="S",
+        help="give up (exit 1) if the topic or the messages do not come within S "
+        f"seconds; without it, the type must be found within {DEFAULT_TYPE_TIMEOUT_S:g} s "
+        "and messages are awaited forever",
+    )
     q.add_argument("--no-arr", action="store_true", help="print sequences as their length only")
     q.add_argument("--no-str", action="store_true", help="print strings as their length only")
-    q.add_argument("--truncate-length", type=positive_int, default=128, metavar="N",
-                   help="cut sequences and strings after N items (default 128)")
-    q.add_argument("-f", "--full-length", action="store_true", help="never cut sequences or strings")
+    q.add_argument(
+        "--truncate-length",
+        type=positive_int,
+        default=128,
+        metavar="N",
+        help="cut sequences and strings after N items (default 128)",
+    )
+    q.add_argument(
+        "-f", "--full-length", action="store_true", help="never cut sequences or strings"
+    )
     q.set_defaults(func=cmd_echo)
 
     q = verbs.add_parser("hz", help="print the average publishing rate of a topic")
     q.add_argument("topic")
-    q.add_argument("--window", "-w", type=positive_int, default=10000, metavar="N",
-                   help="number of intervals in the moving window (default 10000)")
+    q.add_argument(
+        "--window",
+        "-w",
+        type=positive_int,
+        default=10000,
+        metavar="N",
+        help="number of intervals in the moving window (default 10000)",
+    )
     q.add_argument("--duration", type=positive_float, metavar="S", help="stop after S seconds")
-    q.add_argument("--timeout", type=positive_float, default=DEFAULT_TYPE_TIMEOUT_S, metavar="S",
-                   help=f"seconds to wait for the topic to appear (default {DEFAULT_TYPE_TIMEOUT_S:g})")
+    q.add_argument(
+        "--timeout",
+        type=positive_float,
+        default=DEFAULT_TYPE_TIMEOUT_S,
+        metavar="S",
+        help=f"seconds to wait for the topic to appear (default {DEFAULT_TYPE_TIMEOUT_S:g})",
+    )
     q.set_defaults(func=cmd_hz)
 
     q = verbs.add_parser("pub", help="publish a message given as YAML")
     q.add_argument("topic")
     q.add_argument("type", help="message type, pkg/msg/Name")
-    q.add_argument("values", nargs="?", default="{}", help="field values as YAML, e.g. \"{data: 1}\"")
+    q.add_argument("values", nargs="?", default="{}", help='field values as YAML, e.g. "{data: 1}"')
     q.add_argument("-r", "--rate", type=positive_float, default=1.0, metavar="HZ", help="default 1")
     q.add_argument("-t", "--times", type=positive_int, metavar="N", help="publish N times and exit")
     q.add_argument("-1", "--once", action="store_true", help="publish once and exit")
-    q.add_argument("-w", "--wait-matching-subscriptions", type=int, default=None, metavar="N",
-                   help="wait for N subscribers before publishing (default 1 with --once/--times, else 0)")
-    q.add_argument("--best-effort", action="store_true", help="publish best effort (default reliable)")
+    q.add_argument(
+        "-w",
+        "--wait-matching-subscriptions",
+        type=int,
+        default=None,
+        metavar="N",
+        help="wait for N subscribers before publishing (default 1 with --once/--times, else 0)",
+    )
+    q.add_argument(
+        "--best-effort", action="store_true", help="publish best effort (default reliable)"
+    )
     q.set_defaults(func=cmd_pub)
 
 
@@ -94,9 +135,12 @@ def _resolve_type(node, topic: str, timeout: float | None, given: str | None = N
 
     wait = DEFAULT_TYPE_TIMEOUT_S if timeout is None else timeout
     if not poll_until(known, wait):
-        raise CliError(f"topic '{topic}' did not appear in the graph within {wait:g} s "
-                       f"(no publisher or subscriber on ROS_DOMAIN_ID "
-                       f"{_domain()}); 'mns topic list' shows what is there", code=1)
+        raise CliError(
+            f"topic '{topic}' did not appear in the graph within {wait:g} s "
+            f"(no publisher or subscriber on ROS_DOMAIN_ID "
+            f"{_domain()}); 'mns topic list' shows what is there",
+            code=1,
+        )
     if len(found) > 1:
         raise CliError(f"topic '{topic}' has several types ({', '.join(found)}); name one")
     try:
@@ -107,6 +151,7 @@ def _resolve_type(node, topic: str, timeout: float | None, given: str | None = N
 
 def _domain() -> str:
     import os
+
     return os.environ.get("ROS_DOMAIN_ID", "0")
 
 
@@ -144,17 +189,19 @@ def cmd_info(args: argparse.Namespace) -> int:
             for i in infos:
                 ns = i.node_namespace.rstrip("/")
                 q = i.qos_profile
-                print(f"  {ns}/{i.node_name}: reliability {q.reliability.name}, "
-                      f"durability {q.durability.name}, history {q.history.name} depth {q.depth}")
+                print(
+                    f"  {ns}/{i.node_name}: reliability {q.reliability.name}, "
+                    f"durability {q.durability.name}, history {q.history.name} depth {q.depth}"
+                )
     return 0
 
 
 def cmd_echo(args: argparse.Namespace) -> int:
+    import rclpy
+
     from ..ros.cli_node import cli_node
     from ..ros.graph import subscription_qos
     from ..ros.introspect import message_to_yaml
-
-    import rclpy
 
     topic = _absolute(args.topic)
     wanted = 1 if args.once else args.count
@@ -169,8 +216,12 @@ def cmd_echo(args: argparse.Namespace) -> int:
                 nonlocal printed
                 if wanted is not None and printed >= wanted:
                     return
-                sys.stdout.write(message_to_yaml(msg, truncate_length=truncate,
-                                                 no_arr=args.no_arr, no_str=args.no_str) + "---\n")
+                sys.stdout.write(
+                    message_to_yaml(
+                        msg, truncate_length=truncate, no_arr=args.no_arr, no_str=args.no_str
+                    )
+                    + "---\n"
+                )
                 sys.stdout.flush()
                 printed += 1
 
@@ -178,8 +229,11 @@ def cmd_echo(args: argparse.Namespace) -> int:
             while wanted is None or printed < wanted:
                 left = None if args.timeout is None else args.timeout - (time.monotonic() - started)
                 if left is not None and left <= 0:
-                    raise CliError(f"{printed} of {wanted or 'the awaited'} messages on '{topic}' "
-                                   f"arrived within {args.timeout:g} s", code=1)
+                    raise CliError(
+                        f"{printed} of {wanted or 'the awaited'} messages on '{topic}' "
+                        f"arrived within {args.timeout:g} s",
+                        code=1,
+                    )
                 rclpy.spin_once(node, timeout_sec=0.1 if left is None else min(0.1, left))
     except KeyboardInterrupt:
         pass
@@ -206,16 +260,18 @@ class RateWindow:
         n = len(self.intervals)
         mean = sum(self.intervals) / n
         std = math.sqrt(sum((d - mean) ** 2 for d in self.intervals) / n)
-        return (f"average rate: {1.0 / mean:.3f}\n"
-                f"\tmin: {min(self.intervals):.3f}s max: {max(self.intervals):.3f}s "
-                f"std dev: {std:.5f}s window: {n + 1}")
+        return (
+            f"average rate: {1.0 / mean:.3f}\n"
+            f"\tmin: {min(self.intervals):.3f}s max: {max(self.intervals):.3f}s "
+            f"std dev: {std:.5f}s window: {n + 1}"
+        )
 
 
 def cmd_hz(args: argparse.Namespace) -> int:
+    import rclpy
+
     from ..ros.cli_node import cli_node
     from ..ros.graph import subscription_qos
-
-    import rclpy
 
     topic = _absolute(args.topic)
     rates = RateWindow(args.window)
@@ -223,8 +279,13 @@ def cmd_hz(args: argparse.Namespace) -> int:
         with cli_node("topic_hz") as node:
             msg_type = _resolve_type(node, topic, args.timeout)
             # raw: count messages without paying for deserialisation
-            node.create_subscription(msg_type, topic, lambda _b: rates.tick(time.monotonic()),
-                                     subscription_qos(node, topic), raw=True)
+            node.create_subscription(
+                msg_type,
+                topic,
+                lambda _b: rates.tick(time.monotonic()),
+                subscription_qos(node, topic),
+                raw=True,
+            )
             started = next_report = time.monotonic()
             while args.duration is None or time.monotonic() - started < args.duration:
                 rclpy.spin_once(node, timeout_sec=0.05)
@@ -242,14 +303,13 @@ def cmd_hz(args: argparse.Namespace) -> int:
 
 
 def cmd_pub(args: argparse.Namespace) -> int:
+    import rclpy
     import yaml
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     from ..ros.cli_node import cli_node
     from ..ros.graph import poll_until
     from ..ros.introspect import UnknownTypeError, import_type, set_fields
-
-    import rclpy
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     topic = _absolute(args.topic)
     try:
@@ -270,7 +330,9 @@ def cmd_pub(args: argparse.Namespace) -> int:
     if wait_subs is None:
         wait_subs = 1 if times else 0
     qos = QoSProfile(depth=10)
-    qos.reliability = ReliabilityPolicy.BEST_EFFORT if args.best_effort else ReliabilityPolicy.RELIABLE
+    qos.reliability = (
+        ReliabilityPolicy.BEST_EFFORT if args.best_effort else ReliabilityPolicy.RELIABLE
+    )
     sent = 0
     try:
         with cli_node("topic_pub") as node:

@@ -3,6 +3,7 @@
 Each area's latest SparseCode is drawn as its rows x cols map ('#' active, '.' not), side by
 side, with the sequence, step and whether the code is final. On a terminal the view is
 redrawn in place; otherwise (a pipe, a test) each update is printed once."""
+
 from __future__ import annotations
 
 import argparse
@@ -24,12 +25,21 @@ DEFAULT = ("f5", "stsp", "mirror", "stsa")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("watch", help="live terminal view of the maps' codes",
-                       description="Draw the latest sparse code of each map as a grid.")
-    p.add_argument("areas", nargs="*", metavar="AREA",
-                   help=f"any of {', '.join(AREAS)} (default: {' '.join(DEFAULT)})")
+    p = sub.add_parser(
+        "watch",
+        help="live terminal view of the maps' codes",
+        description="Draw the latest sparse code of each map as a grid.",
+    )
+    p.add_argument(
+        "areas",
+        nargs="*",
+        metavar="AREA",
+        help=f"any of {', '.join(AREAS)} (default: {' '.join(DEFAULT)})",
+    )
     p.add_argument("--count", type=int, metavar="N", help="exit after N updates")
-    p.add_argument("--timeout", type=float, metavar="S", help="exit 1 if no code arrives within S seconds")
+    p.add_argument(
+        "--timeout", type=float, metavar="S", help="exit 1 if no code arrives within S seconds"
+    )
     p.add_argument("--final-only", action="store_true", help="show only final (sequence) codes")
     p.set_defaults(func=run)
 
@@ -54,7 +64,11 @@ def render(latest: dict, areas: list[str]) -> str:
     height = max(len(b) for b in blocks)
     lines = []
     for i in range(height):
-        lines.append("   ".join((b[i] if i < len(b) else "").ljust(w) for b, w in zip(blocks, width)).rstrip())
+        lines.append(
+            "   ".join(
+                (b[i] if i < len(b) else "").ljust(w) for b, w in zip(blocks, width)
+            ).rstrip()
+        )
     return "\n".join(lines)
 
 
@@ -90,14 +104,22 @@ def run(args: argparse.Namespace) -> int:
     try:
         with cli_node("watch") as node:
             for area in areas:
-                node.create_subscription(SparseCode, AREAS[area][0],
-                                         lambda m, a=area: on_code(a, m), STREAM)
+                node.create_subscription(
+                    SparseCode, AREAS[area][0], lambda m, a=area: on_code(a, m), STREAM
+                )
             if tty:
                 sys.stdout.write("\x1b[H\x1b[2J" + render(latest, areas) + "\n")
             while args.count is None or updates < args.count:
-                if args.timeout is not None and updates == 0 and time.monotonic() - started > args.timeout:
-                    raise CliError(f"no code on {', '.join(AREAS[a][0] for a in areas)} within "
-                                   f"{args.timeout:g} s", code=1)
+                if (
+                    args.timeout is not None
+                    and updates == 0
+                    and time.monotonic() - started > args.timeout
+                ):
+                    raise CliError(
+                        f"no code on {', '.join(AREAS[a][0] for a in areas)} within "
+                        f"{args.timeout:g} s",
+                        code=1,
+                    )
                 rclpy.spin_once(node, timeout_sec=0.1)
     except KeyboardInterrupt:
         pass

@@ -17,6 +17,7 @@ Two exact economies, neither of which changes a single result:
 Propagation accumulates rows in unit order, so the fused and plain orders give identical
 numbers; this is what the tests check against a numpy transcription of the equations.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -151,8 +152,23 @@ def evaluate(W_IH, W_HO, W_OH, W_HI, X, Y, stats):
 
 
 @njit(cache=True, fastmath=FASTMATH, parallel=True)
-def train(W_IH, W_HO, W_OH, W_HI, X, Y, order, lam_h, lam_v, active, measure_mask, stats,
-          stop_at_success, converged, epoch0):
+def train(
+    W_IH,
+    W_HO,
+    W_OH,
+    W_HI,
+    X,
+    Y,
+    order,
+    lam_h,
+    lam_v,
+    active,
+    measure_mask,
+    stats,
+    stop_at_success,
+    converged,
+    epoch0,
+):
     """Online training of every active net on its own presentation order.
 
     order (n_nets, E, P): pattern indices, epoch by epoch. After epoch e, if

@@ -2,6 +2,7 @@
 
 W_ih (n_x+1, n_h), W_ho (n_h+1, n_y), last rows the biases; the output->hidden feedback
 uses the tied weights W_ho[:n_h] (see mns_ros.models.generec)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -99,8 +100,22 @@ def evaluate(W_ih, W_ho, X, Y, tol, max_rounds, stats, outputs):
 
 
 @njit(cache=True, fastmath=FASTMATH, parallel=True)
-def train(W_ih, W_ho, X, Y, order, lam, tol, max_rounds, active, measure_mask, stats,
-          stop_at_success, converged, epoch0):
+def train(
+    W_ih,
+    W_ho,
+    X,
+    Y,
+    order,
+    lam,
+    tol,
+    max_rounds,
+    active,
+    measure_mask,
+    stats,
+    stop_at_success,
+    converged,
+    epoch0,
+):
     """Online GeneRec (eq. 3.19) for every active net, as the BAL kernel's ``train``."""
     n_nets, n_epochs, n_pat = order.shape
     n_x = X.shape[1]
@@ -143,7 +158,9 @@ def train(W_ih, W_ho, X, Y, order, lam, tol, max_rounds, active, measure_mask, s
                 for k in range(n_y):
                     B[n_h, k] += do[k]
             if measure_mask[e]:
-                _evaluate_net(A, B, X, Y, tol, max_rounds, drive, h_minus, o_minus, o_new, stats[n, e])
+                _evaluate_net(
+                    A, B, X, Y, tol, max_rounds, drive, h_minus, o_minus, o_new, stats[n, e]
+                )
                 if stop_at_success and stats[n, e, 1] == 1.0:
                     active[n] = False
                     converged[n] = epoch0 + e + 1

@@ -12,6 +12,7 @@ Weights are float64, unit-major (N, dim). The loops below are over units and com
 which is what lets LLVM vectorise them; fastmath allows re-association of the two distance
 sums (results stay deterministic for a given machine, not bitwise equal to numpy's order).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -67,8 +68,25 @@ def _distances(W, C, x, q, alpha, d):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def train_epoch(W, C, data, starts, lengths, order, alpha, beta, gamma, cols,
-                sigma_start, sigma_end, step0, total_steps, win_out, second_out, qerr_out):
+def train_epoch(
+    W,
+    C,
+    data,
+    starts,
+    lengths,
+    order,
+    alpha,
+    beta,
+    gamma,
+    cols,
+    sigma_start,
+    sigma_end,
+    step0,
+    total_steps,
+    win_out,
+    second_out,
+    qerr_out,
+):
     """Present the sequences ``order`` (indices into starts/lengths) once, each from its
     start with the context reset, updating W and C in place. ``step0`` is the global index
     of the first step (sigma shrinks linearly from sigma_start at step 0 to sigma_end at
@@ -110,8 +128,9 @@ def train_epoch(W, C, data, starts, lengths, order, alpha, beta, gamma, cols,
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def run(W, C, data, starts, lengths, alpha, beta, d_all, keep_all, d_last,
-        win_out, second_out, qerr_out):
+def run(
+    W, C, data, starts, lengths, alpha, beta, d_all, keep_all, d_last, win_out, second_out, qerr_out
+):
     """Inference over sequences (no learning), each from its start with the context reset.
     If keep_all, d_all[row] receives every step's distances (rows follow data); d_last[j]
     receives the distances after the last step of sequence j (the sequence response)."""

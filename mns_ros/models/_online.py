@@ -1,5 +1,6 @@
 """The epoch loop shared by the batched associators (BAL, GeneRec): presentation orders,
 chunked compiled calls, per-epoch measures, the stopping criterion, progress."""
+
 from __future__ import annotations
 
 from contextlib import contextmanager
@@ -33,11 +34,15 @@ def check_patterns(X, Y, n_x: int, n_y: int) -> tuple[np.ndarray, np.ndarray]:
         if not np.isfinite(arr).all():
             raise ValueError(f"{name}: holds NaN or infinite values")
         if arr.min() < 0 or arr.max() > 1:
-            raise ValueError(f"{name}: values must lie in [0, 1] (targets of sigmoid units), "
-                             f"got range [{arr.min():g}, {arr.max():g}]")
+            raise ValueError(
+                f"{name}: values must lie in [0, 1] (targets of sigmoid units), "
+                f"got range [{arr.min():g}, {arr.max():g}]"
+            )
         out.append(arr)
     if out[0].shape[0] != out[1].shape[0]:
-        raise ValueError(f"X, Y: expected the same number of patterns, got {out[0].shape[0]} and {out[1].shape[0]}")
+        raise ValueError(
+            f"X, Y: expected the same number of patterns, got {out[0].shape[0]} and {out[1].shape[0]}"
+        )
     return out[0], out[1]
 
 
@@ -45,6 +50,7 @@ def check_patterns(X, Y, n_x: int, n_y: int) -> tuple[np.ndarray, np.ndarray]:
 def numba_threads(threads: int | None):
     """Run the enclosed compiled calls on ``threads`` threads (None: all numba has)."""
     import numba
+
     if threads is None:
         yield
         return
@@ -57,9 +63,22 @@ def numba_threads(threads: int | None):
         numba.set_num_threads(old)
 
 
-def train_loop(model, n_pat: int, epochs: int, names: tuple[str, ...], success: tuple[int, ...],
-               kernel, flops_per_epoch: float, progress: bool, callback, stop_at_success: bool,
-               measure, threads: int | None, shuffle: bool, desc: str) -> dict[str, np.ndarray]:
+def train_loop(
+    model,
+    n_pat: int,
+    epochs: int,
+    names: tuple[str, ...],
+    success: tuple[int, ...],
+    kernel,
+    flops_per_epoch: float,
+    progress: bool,
+    callback,
+    stop_at_success: bool,
+    measure,
+    threads: int | None,
+    shuffle: bool,
+    desc: str,
+) -> dict[str, np.ndarray]:
     """Run ``epochs`` epochs of ``kernel(order, active, measure_mask, stats, stop,
     converged, epoch0)`` over ``model.n_nets`` nets in chunks of about a second of work.
 
@@ -85,6 +104,7 @@ def train_loop(model, n_pat: int, epochs: int, names: tuple[str, ...], success: 
     bar = None
     if progress:
         from tqdm import tqdm
+
         bar = tqdm(total=epochs, desc=desc, unit="epoch", leave=False, dynamic_ncols=True)
     done = 0
     try:
@@ -102,9 +122,16 @@ def train_loop(model, n_pat: int, epochs: int, names: tuple[str, ...], success: 
                 if measure:
                     mask = (life % every == 0) | (np.arange(done + 1, done + e + 1) == epochs)
                 if active.any():
-                    kernel(order, active, mask, stats, bool(stop_at_success), converged,
-                           model.epochs_trained)
-                hist[done:done + e] = stats.transpose(1, 0, 2)
+                    kernel(
+                        order,
+                        active,
+                        mask,
+                        stats,
+                        bool(stop_at_success),
+                        converged,
+                        model.epochs_trained,
+                    )
+                hist[done : done + e] = stats.transpose(1, 0, 2)
                 for k in range(e):
                     model.epochs_trained += 1
                     if mask[k]:
@@ -112,8 +139,10 @@ def train_loop(model, n_pat: int, epochs: int, names: tuple[str, ...], success: 
                         reached = np.all(row[:, list(success)] == 1.0, axis=1) & (converged < 0)
                         converged[reached] = model.epochs_trained
                     if callback is not None:
-                        callback(model.epochs_trained,
-                                 {name: hist[done + k, :, i].copy() for i, name in enumerate(names)})
+                        callback(
+                            model.epochs_trained,
+                            {name: hist[done + k, :, i].copy() for i, name in enumerate(names)},
+                        )
                 done += e
                 if bar is not None:
                     bar.update(e)
@@ -129,8 +158,9 @@ def train_loop(model, n_pat: int, epochs: int, names: tuple[str, ...], success: 
     finally:
         if bar is not None:
             bar.close()
-    out: dict[str, np.ndarray] = {"epoch": np.arange(model.epochs_trained - len(hist) + 1,
-                                                     model.epochs_trained + 1)}
+    out: dict[str, np.ndarray] = {
+        "epoch": np.arange(model.epochs_trained - len(hist) + 1, model.epochs_trained + 1)
+    }
     if measure:
         for i, name in enumerate(names):
             out[name] = hist[:, :, i]

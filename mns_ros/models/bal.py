@@ -30,14 +30,22 @@ Variant (named, off by default): ``lam_hidden`` gives the weights into the hidde
 (W_IH, W_OH) their own learning rate, as in the two-learning-rate BAL of Csiba and Farkas
 (2015); ``lam`` then applies to the weights into the visible layers (W_HO, W_HI).
 """
+
 from __future__ import annotations
 
 import os
+
 import numpy as np
 
 from . import _bal_kernels as K
-from ._online import (check_patterns, numba_threads, positive_float, positive_int,
-                      rng_state_restore, train_loop)
+from ._online import (
+    check_patterns,
+    numba_threads,
+    positive_float,
+    positive_int,
+    rng_state_restore,
+    train_loop,
+)
 from .io import ModelFileError, load_npz, save_npz
 
 KIND = "bal"
@@ -58,8 +66,17 @@ def _layer(W, a):
 class BAL:
     """``n_nets`` independent BAL networks n_x - n_h - n_y (see the module docstring)."""
 
-    def __init__(self, n_x: int, n_h: int, n_y: int, n_nets: int = 1, lam: float = 0.2,
-                 seed: int | None = 0, lam_hidden: float | None = None, init: str = "fan_in"):
+    def __init__(
+        self,
+        n_x: int,
+        n_h: int,
+        n_y: int,
+        n_nets: int = 1,
+        lam: float = 0.2,
+        seed: int | None = 0,
+        lam_hidden: float | None = None,
+        init: str = "fan_in",
+    ):
         self.n_x = positive_int("n_x", n_x)
         self.n_h = positive_int("n_h", n_h)
         self.n_y = positive_int("n_y", n_y)
@@ -86,9 +103,13 @@ class BAL:
         self.W_HI = draw(self.n_h, self.n_x)
 
     def __repr__(self) -> str:
-        lam = f"lam={self.lam}" + ("" if self.lam_hidden is None else f", lam_hidden={self.lam_hidden}")
-        return (f"BAL({self.n_x}-{self.n_h}-{self.n_y}, n_nets={self.n_nets}, {lam}, "
-                f"epochs_trained={self.epochs_trained})")
+        lam = f"lam={self.lam}" + (
+            "" if self.lam_hidden is None else f", lam_hidden={self.lam_hidden}"
+        )
+        return (
+            f"BAL({self.n_x}-{self.n_h}-{self.n_y}, n_nets={self.n_nets}, {lam}, "
+            f"epochs_trained={self.epochs_trained})"
+        )
 
     @property
     def rates(self) -> tuple[float, float]:
@@ -120,7 +141,7 @@ class BAL:
         x = _layer(self.W_HI, h)
         return (h[:, 0], x[:, 0]) if y.ndim == 1 else (h, x)
 
-    def select(self, index) -> "BAL":
+    def select(self, index) -> BAL:
         """A BAL holding copies of the chosen net(s) (an int or a sequence of ints), e.g.
         the one net a live node runs."""
         idx = np.atleast_1d(np.asarray(index))
@@ -129,12 +150,17 @@ class BAL:
         if idx.min() < -self.n_nets or idx.max() >= self.n_nets:
             raise ValueError(f"index: nets are 0..{self.n_nets - 1}, got {index!r}")
         out = BAL.__new__(BAL)
-        out.__dict__.update({k: v for k, v in self.__dict__.items()
-                             if k not in ("W_IH", "W_HO", "W_OH", "W_HI", "rng", "meta")})
+        out.__dict__.update(
+            {
+                k: v
+                for k, v in self.__dict__.items()
+                if k not in ("W_IH", "W_HO", "W_OH", "W_HI", "rng", "meta")
+            }
+        )
         out.n_nets = int(idx.size)
         for name in ("W_IH", "W_HO", "W_OH", "W_HI"):
             setattr(out, name, np.ascontiguousarray(getattr(self, name)[idx]))
-        out.rng = np.random.default_rng(self.rng.integers(2 ** 63))
+        out.rng = np.random.default_rng(self.rng.integers(2**63))
         out.meta = dict(self.meta, selected_from=[int(i) for i in idx])
         return out
 
@@ -148,9 +174,18 @@ class BAL:
             K.evaluate(self.W_IH, self.W_HO, self.W_OH, self.W_HI, X, Y, stats)
         return {name: stats[:, i].copy() for i, name in enumerate(MEASURES)}
 
-    def train(self, X, Y, epochs: int, progress: bool = True, callback=None,
-              stop_at_success: bool = False, measure: bool | int = True,
-              threads: int | None = None, shuffle: bool = True) -> dict[str, np.ndarray]:
+    def train(
+        self,
+        X,
+        Y,
+        epochs: int,
+        progress: bool = True,
+        callback=None,
+        stop_at_success: bool = False,
+        measure: bool | int = True,
+        threads: int | None = None,
+        shuffle: bool = True,
+    ) -> dict[str, np.ndarray]:
         """Train every net online on the pairs (X, Y) for ``epochs`` epochs.
 
         Returns the history: ``epoch`` (E,) and, if measuring, each of MEASURES as an
@@ -173,39 +208,84 @@ class BAL:
             K.train(*W, X, Y, order, lam_h, lam_v, active, mask, stats, stop, converged, epoch0)
 
         flops = 4.0 * sum(w[0].size for w in W) * X.shape[0] * self.n_nets
-        return train_loop(self, X.shape[0], epochs, MEASURES, (2, 3), kernel, flops, progress,
-                          callback, stop_at_success, measure, threads, shuffle, f"BAL x{self.n_nets}")
+        return train_loop(
+            self,
+            X.shape[0],
+            epochs,
+            MEASURES,
+            (2, 3),
+            kernel,
+            flops,
+            progress,
+            callback,
+            stop_at_success,
+            measure,
+            threads,
+            shuffle,
+            f"BAL x{self.n_nets}",
+        )
 
     # ------------------------------------------------------------------ files
     def params(self) -> dict:
-        return {"n_x": self.n_x, "n_h": self.n_h, "n_y": self.n_y, "n_nets": self.n_nets,
-                "lam": self.lam, "lam_hidden": self.lam_hidden, "init": self.init}
+        return {
+            "n_x": self.n_x,
+            "n_h": self.n_h,
+            "n_y": self.n_y,
+            "n_nets": self.n_nets,
+            "lam": self.lam,
+            "lam_hidden": self.lam_hidden,
+            "init": self.init,
+        }
 
     def save(self, path: str | os.PathLike, meta: dict | None = None) -> None:
         """One ``.npz`` file (kind ``bal``): the four weight arrays (n_nets, n_in+1, n_out),
         parameters, epochs trained, generator state and any extra ``meta``."""
-        info = {"params": self.params(), "epochs_trained": self.epochs_trained, "seed": self.seed,
-                "rng_state": self.rng.bit_generator.state, "user": dict(self.meta, **(meta or {}))}
-        save_npz(path, KIND, VERSION, {"W_IH": self.W_IH, "W_HO": self.W_HO,
-                                       "W_OH": self.W_OH, "W_HI": self.W_HI}, info)
+        info = {
+            "params": self.params(),
+            "epochs_trained": self.epochs_trained,
+            "seed": self.seed,
+            "rng_state": self.rng.bit_generator.state,
+            "user": dict(self.meta, **(meta or {})),
+        }
+        save_npz(
+            path,
+            KIND,
+            VERSION,
+            {"W_IH": self.W_IH, "W_HO": self.W_HO, "W_OH": self.W_OH, "W_HI": self.W_HI},
+            info,
+        )
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "BAL":
+    def load(cls, path: str | os.PathLike) -> BAL:
         arrays, meta, _ = load_npz(path, KIND, VERSION, required=("W_IH", "W_HO", "W_OH", "W_HI"))
         where = os.fspath(path)
         try:
             p = meta["params"]
-            b = cls(p["n_x"], p["n_h"], p["n_y"], 1, p["lam"], seed=meta.get("seed"),
-                    lam_hidden=p.get("lam_hidden"), init=p.get("init", "fan_in"))
+            b = cls(
+                p["n_x"],
+                p["n_h"],
+                p["n_y"],
+                1,
+                p["lam"],
+                seed=meta.get("seed"),
+                lam_hidden=p.get("lam_hidden"),
+                init=p.get("init", "fan_in"),
+            )
             n = positive_int("n_nets", p["n_nets"])
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"{where}: damaged BAL parameters ({exc})") from None
         b.n_nets = n
-        for name, (n_in, n_out) in (("W_IH", (b.n_x, b.n_h)), ("W_HO", (b.n_h, b.n_y)),
-                                    ("W_OH", (b.n_y, b.n_h)), ("W_HI", (b.n_h, b.n_x))):
+        for name, (n_in, n_out) in (
+            ("W_IH", (b.n_x, b.n_h)),
+            ("W_HO", (b.n_h, b.n_y)),
+            ("W_OH", (b.n_y, b.n_h)),
+            ("W_HI", (b.n_h, b.n_x)),
+        ):
             w = arrays[name]
             if w.shape != (n, n_in + 1, n_out):
-                raise ModelFileError(f"{where}: {name} has shape {w.shape}, expected {(n, n_in + 1, n_out)}")
+                raise ModelFileError(
+                    f"{where}: {name} has shape {w.shape}, expected {(n, n_in + 1, n_out)}"
+                )
             if not np.isfinite(w).all():
                 raise ModelFileError(f"{where}: {name} holds NaN or infinite values")
             setattr(b, name, np.ascontiguousarray(w, dtype=np.float64))

@@ -31,6 +31,7 @@ positive delta; +Var keeps a running variance of delta, var <- (1 - beta) var + 
 delta^2, and repeats the actor update ceil(delta / sqrt(var)) times (at most
 ``max_repeats``), so a rare large improvement counts for more than a small one.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -45,11 +46,22 @@ VERSION = 1
 
 
 class CACLA:
-    def __init__(self, n_state: int, n_action: int, n_hidden: int = 32,
-                 alpha_actor: float = 0.01, alpha_critic: float = 0.01, gamma: float = 0.9,
-                 sigma: float = 0.2, rng: np.random.Generator | int | None = None,
-                 batch_mean: bool = True, n_hidden_critic: int | None = None,
-                 variance_scaled: bool = False, beta: float = 0.01, max_repeats: int = 10):
+    def __init__(
+        self,
+        n_state: int,
+        n_action: int,
+        n_hidden: int = 32,
+        alpha_actor: float = 0.01,
+        alpha_critic: float = 0.01,
+        gamma: float = 0.9,
+        sigma: float = 0.2,
+        rng: np.random.Generator | int | None = None,
+        batch_mean: bool = True,
+        n_hidden_critic: int | None = None,
+        variance_scaled: bool = False,
+        beta: float = 0.01,
+        max_repeats: int = 10,
+    ):
         for name, v in (("alpha_actor", alpha_actor), ("alpha_critic", alpha_critic)):
             if not v > 0:
                 raise ValueError(f"{name} must be > 0, got {v}")
@@ -63,9 +75,13 @@ class CACLA:
         self.alpha_actor, self.alpha_critic = float(alpha_actor), float(alpha_critic)
         self.gamma, self.sigma = float(gamma), float(sigma)
         self.batch_mean = batch_mean
-        self.variance_scaled, self.beta, self.max_repeats = bool(variance_scaled), float(beta), int(max_repeats)
-        self.var = 1.0             # running variance of delta (CACLA+Var)
-        self.actor_updates = 0     # how many transitions moved the actor (delta > 0)
+        self.variance_scaled, self.beta, self.max_repeats = (
+            bool(variance_scaled),
+            float(beta),
+            int(max_repeats),
+        )
+        self.var = 1.0  # running variance of delta (CACLA+Var)
+        self.actor_updates = 0  # how many transitions moved the actor (delta > 0)
         self.transitions = 0
 
     @property
@@ -87,8 +103,9 @@ class CACLA:
     def value(self, s: np.ndarray) -> np.ndarray:
         return self.critic(s)[..., 0]
 
-    def update(self, s: np.ndarray, a_explored: np.ndarray, r, s_next: np.ndarray,
-               terminal) -> np.ndarray:
+    def update(
+        self, s: np.ndarray, a_explored: np.ndarray, r, s_next: np.ndarray, terminal
+    ) -> np.ndarray:
         """One step of Algorithm 1 for a transition (or a batch). ``a_explored`` is the
         executed action (as :meth:`act` returns it, within [-1, 1]). Returns delta."""
         s = np.atleast_2d(np.asarray(s, dtype=float))
@@ -99,16 +116,18 @@ class CACLA:
         if not (s.shape[0] == s_next.shape[0] == a_explored.shape[0] == r.shape[0]):
             raise ValueError("update: s, a, r, s_next must have the same batch size")
         if np.abs(a_explored).max(initial=0.0) > 1.0 + 1e-12:
-            raise ValueError("update: actions must be the executed ones, within [-1, 1] "
-                             "(clip the explored sample before executing it)")
+            raise ValueError(
+                "update: actions must be the executed ones, within [-1, 1] "
+                "(clip the explored sample before executing it)"
+            )
         v = self.value(s)
         v_next = np.where(terminal, 0.0, self.value(s_next))
-        delta = r + self.gamma * v_next - v                                   # eq. 3.5
+        delta = r + self.gamma * v_next - v  # eq. 3.5
         scale = 1.0 / len(r) if self.batch_mean else 1.0
         a = self.actor(s)
         self.critic.gradient_step(s, (self.alpha_critic * scale * delta)[:, None])  # eq. 3.6
         up = delta > 0
-        if up.any():                                                          # eq. 3.7
+        if up.any():  # eq. 3.7
             step = self.alpha_actor * scale * (a_explored[up] - a[up])
             if self.variance_scaled:
                 # CACLA+Var: ceil(delta / std) repeats of the same step (first order)
@@ -127,14 +146,27 @@ class CACLA:
         return {**self.actor.arrays(f"{prefix}actor_"), **self.critic.arrays(f"{prefix}critic_")}
 
     def hyper(self) -> dict[str, Any]:
-        return dict(alpha_actor=self.alpha_actor, alpha_critic=self.alpha_critic,
-                    gamma=self.gamma, sigma=self.sigma, batch_mean=self.batch_mean,
-                    variance_scaled=self.variance_scaled, beta=self.beta,
-                    max_repeats=self.max_repeats, var=self.var)
+        return dict(
+            alpha_actor=self.alpha_actor,
+            alpha_critic=self.alpha_critic,
+            gamma=self.gamma,
+            sigma=self.sigma,
+            batch_mean=self.batch_mean,
+            variance_scaled=self.variance_scaled,
+            beta=self.beta,
+            max_repeats=self.max_repeats,
+            var=self.var,
+        )
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], hyper: dict[str, Any], prefix: str = "",
-                    source: str = "arrays", rng: np.random.Generator | int = 0) -> "CACLA":
+    def from_arrays(
+        cls,
+        arrays: dict[str, np.ndarray],
+        hyper: dict[str, Any],
+        prefix: str = "",
+        source: str = "arrays",
+        rng: np.random.Generator | int = 0,
+    ) -> CACLA:
         """A network from its saved arrays. ``rng`` (a Generator or a seed, default 0)
         drives its exploration noise, so a loaded network explores reproducibly."""
         net = cls.__new__(cls)
@@ -157,8 +189,20 @@ class CACLA:
         save_npz(path, KIND, VERSION, self.arrays(), meta={"hyper": self.hyper(), **(meta or {})})
 
     @classmethod
-    def load(cls, path: str, rng: np.random.Generator | int = 0) -> "CACLA":
-        arrays, meta, _ = load_npz(path, KIND, VERSION, required=(
-            "actor_W1", "actor_b1", "actor_W2", "actor_b2",
-            "critic_W1", "critic_b1", "critic_W2", "critic_b2"))
+    def load(cls, path: str, rng: np.random.Generator | int = 0) -> CACLA:
+        arrays, meta, _ = load_npz(
+            path,
+            KIND,
+            VERSION,
+            required=(
+                "actor_W1",
+                "actor_b1",
+                "actor_W2",
+                "actor_b2",
+                "critic_W1",
+                "critic_b1",
+                "critic_W2",
+                "critic_b2",
+            ),
+        )
         return cls.from_arrays(arrays, meta.get("hyper", {}), source=str(path), rng=rng)

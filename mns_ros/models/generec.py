@@ -20,6 +20,7 @@ Choices where the thesis is terse (docs/NEURAL_CORE.md):
 
 GeneRec maps input to output only, so its measures exist for the F direction alone.
 """
+
 from __future__ import annotations
 
 import os
@@ -27,8 +28,14 @@ import os
 import numpy as np
 
 from . import _generec_kernels as K
-from ._online import (check_patterns, numba_threads, positive_float, positive_int,
-                      rng_state_restore, train_loop)
+from ._online import (
+    check_patterns,
+    numba_threads,
+    positive_float,
+    positive_int,
+    rng_state_restore,
+    train_loop,
+)
 from .io import ModelFileError, load_npz, save_npz
 
 KIND = "generec"
@@ -61,8 +68,17 @@ def reference_step(W_ih, W_ho, s, target, lam, tol=1e-12, max_rounds=10000) -> N
 class GeneRec:
     """``n_nets`` independent GeneRec nets n_x - n_h - n_y, trained at once."""
 
-    def __init__(self, n_x: int, n_h: int, n_y: int, n_nets: int = 1, lam: float = 0.9,
-                 seed: int | None = 0, settle_tol: float = 1e-6, settle_max: int = 200):
+    def __init__(
+        self,
+        n_x: int,
+        n_h: int,
+        n_y: int,
+        n_nets: int = 1,
+        lam: float = 0.9,
+        seed: int | None = 0,
+        settle_tol: float = 1e-6,
+        settle_max: int = 200,
+    ):
         self.n_x = positive_int("n_x", n_x)
         self.n_h = positive_int("n_h", n_h)
         self.n_y = positive_int("n_y", n_y)
@@ -74,8 +90,12 @@ class GeneRec:
         self.rng = np.random.default_rng(seed)
         self.epochs_trained = 0
         self.meta: dict = {}
-        self.W_ih = self.rng.normal(0.0, 1.0 / np.sqrt(self.n_x + 1.0), (self.n_nets, self.n_x + 1, self.n_h))
-        self.W_ho = self.rng.normal(0.0, 1.0 / np.sqrt(self.n_h + 1.0), (self.n_nets, self.n_h + 1, self.n_y))
+        self.W_ih = self.rng.normal(
+            0.0, 1.0 / np.sqrt(self.n_x + 1.0), (self.n_nets, self.n_x + 1, self.n_h)
+        )
+        self.W_ho = self.rng.normal(
+            0.0, 1.0 / np.sqrt(self.n_h + 1.0), (self.n_nets, self.n_h + 1, self.n_y)
+        )
 
     def __repr__(self) -> str:
         return f"GeneRec({self.n_x}-{self.n_h}-{self.n_y}, n_nets={self.n_nets}, lam={self.lam})"
@@ -86,8 +106,16 @@ class GeneRec:
         stats = np.empty((self.n_nets, K.N_STATS))
         outputs = np.empty((self.n_nets, X.shape[0], self.n_y))
         with numba_threads(threads):
-            K.evaluate(self.W_ih, self.W_ho, X, np.zeros((X.shape[0], self.n_y)), self.settle_tol,
-                       self.settle_max, stats, outputs)
+            K.evaluate(
+                self.W_ih,
+                self.W_ho,
+                X,
+                np.zeros((X.shape[0], self.n_y)),
+                self.settle_tol,
+                self.settle_max,
+                stats,
+                outputs,
+            )
         return outputs, stats
 
     def forward(self, x) -> np.ndarray:
@@ -110,45 +138,103 @@ class GeneRec:
             K.evaluate(self.W_ih, self.W_ho, X, Y, self.settle_tol, self.settle_max, stats, outputs)
         return {name: stats[:, i].copy() for i, name in enumerate(MEASURES)}
 
-    def train(self, X, Y, epochs: int, progress: bool = True, callback=None,
-              stop_at_success: bool = False, measure: bool | int = True, threads: int | None = None,
-              shuffle: bool = True) -> dict[str, np.ndarray]:
+    def train(
+        self,
+        X,
+        Y,
+        epochs: int,
+        progress: bool = True,
+        callback=None,
+        stop_at_success: bool = False,
+        measure: bool | int = True,
+        threads: int | None = None,
+        shuffle: bool = True,
+    ) -> dict[str, np.ndarray]:
         """As :meth:`mns_ros.models.bal.BAL.train`, for the F direction only
         (``converged_epoch``: the first epoch with patSucc_F = 1)."""
         X, Y = check_patterns(X, Y, self.n_x, self.n_y)
 
         def kernel(order, active, mask, stats, stop, converged, epoch0):
-            K.train(self.W_ih, self.W_ho, X, Y, order, self.lam, self.settle_tol, self.settle_max,
-                    active, mask, stats, stop, converged, epoch0)
+            K.train(
+                self.W_ih,
+                self.W_ho,
+                X,
+                Y,
+                order,
+                self.lam,
+                self.settle_tol,
+                self.settle_max,
+                active,
+                mask,
+                stats,
+                stop,
+                converged,
+                epoch0,
+            )
 
         flops = 40.0 * (self.W_ih[0].size + self.W_ho[0].size) * X.shape[0] * self.n_nets
-        return train_loop(self, X.shape[0], epochs, MEASURES, (1,), kernel, flops, progress,
-                          callback, stop_at_success, measure, threads, shuffle,
-                          f"GeneRec x{self.n_nets}")
+        return train_loop(
+            self,
+            X.shape[0],
+            epochs,
+            MEASURES,
+            (1,),
+            kernel,
+            flops,
+            progress,
+            callback,
+            stop_at_success,
+            measure,
+            threads,
+            shuffle,
+            f"GeneRec x{self.n_nets}",
+        )
 
     # ------------------------------------------------------------------ files
     def params(self) -> dict:
-        return {"n_x": self.n_x, "n_h": self.n_h, "n_y": self.n_y, "n_nets": self.n_nets,
-                "lam": self.lam, "settle_tol": self.settle_tol, "settle_max": self.settle_max}
+        return {
+            "n_x": self.n_x,
+            "n_h": self.n_h,
+            "n_y": self.n_y,
+            "n_nets": self.n_nets,
+            "lam": self.lam,
+            "settle_tol": self.settle_tol,
+            "settle_max": self.settle_max,
+        }
 
     def save(self, path: str | os.PathLike, meta: dict | None = None) -> None:
-        info = {"params": self.params(), "epochs_trained": self.epochs_trained, "seed": self.seed,
-                "rng_state": self.rng.bit_generator.state, "user": dict(self.meta, **(meta or {}))}
+        info = {
+            "params": self.params(),
+            "epochs_trained": self.epochs_trained,
+            "seed": self.seed,
+            "rng_state": self.rng.bit_generator.state,
+            "user": dict(self.meta, **(meta or {})),
+        }
         save_npz(path, KIND, VERSION, {"W_ih": self.W_ih, "W_ho": self.W_ho}, info)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "GeneRec":
+    def load(cls, path: str | os.PathLike) -> GeneRec:
         arrays, meta, _ = load_npz(path, KIND, VERSION, required=("W_ih", "W_ho"))
         where = os.fspath(path)
         try:
             p = meta["params"]
-            g = cls(p["n_x"], p["n_h"], p["n_y"], p["n_nets"], p["lam"], seed=meta.get("seed"),
-                    settle_tol=p["settle_tol"], settle_max=p["settle_max"])
+            g = cls(
+                p["n_x"],
+                p["n_h"],
+                p["n_y"],
+                p["n_nets"],
+                p["lam"],
+                seed=meta.get("seed"),
+                settle_tol=p["settle_tol"],
+                settle_max=p["settle_max"],
+            )
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"{where}: damaged GeneRec parameters ({exc})") from None
         for name, shape in (("W_ih", g.W_ih.shape), ("W_ho", g.W_ho.shape)):
             if arrays[name].shape != shape:
-                raise ModelFileError(f"{where}: {name} has shape {arrays[name].shape}, expected {shape}")
+                raise ModelFileError(
+                    f"{where}: {name} has shape {arrays[name].shape}, expected {shape}"
+                )
             if not np.isfinite(arrays[name]).all():
                 raise ModelFileError(f"{where}: {name} holds NaN or infinite values")
             setattr(g, name, np.ascontiguousarray(arrays[name], dtype=np.float64))

@@ -1,13 +1,15 @@
 """One file per model: an ``.npz`` archive read with ``allow_pickle=False``, carrying its
 kind and format version, written atomically (temporary file, fsync, rename) so a crash
 never leaves a half-written model where a good one was."""
+
 from __future__ import annotations
 
 import json
 import os
 import tempfile
 import zipfile
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -20,8 +22,13 @@ class ModelFileError(ValueError):
     """A model or dataset file that is missing, damaged, of another kind or version."""
 
 
-def save_npz(path: str | os.PathLike, kind: str, version: int, arrays: Mapping[str, np.ndarray],
-             meta: Mapping[str, Any] | None = None) -> None:
+def save_npz(
+    path: str | os.PathLike,
+    kind: str,
+    version: int,
+    arrays: Mapping[str, np.ndarray],
+    meta: Mapping[str, Any] | None = None,
+) -> None:
     """Write ``arrays`` (no object arrays) plus kind, version and JSON ``meta`` to ``path``
     atomically."""
     path = os.fspath(path)
@@ -57,8 +64,12 @@ def save_npz(path: str | os.PathLike, kind: str, version: int, arrays: Mapping[s
         raise
 
 
-def load_npz(path: str | os.PathLike, kind: str, versions: int | tuple[int, ...],
-             required: tuple[str, ...] = ()) -> tuple[dict[str, np.ndarray], dict[str, Any], int]:
+def load_npz(
+    path: str | os.PathLike,
+    kind: str,
+    versions: int | tuple[int, ...],
+    required: tuple[str, ...] = (),
+) -> tuple[dict[str, np.ndarray], dict[str, Any], int]:
     """Read a file written by :func:`save_npz`; returns (arrays, meta, version). Raises
     :class:`ModelFileError` naming the file and what is wrong with it."""
     path = os.fspath(path)
@@ -69,7 +80,9 @@ def load_npz(path: str | os.PathLike, kind: str, versions: int | tuple[int, ...]
         with np.load(path, allow_pickle=False) as npz:
             arrays = {name: npz[name] for name in npz.files}
     except (zipfile.BadZipFile, OSError, EOFError, ValueError, KeyError) as exc:
-        raise ModelFileError(f"{path}: not a readable {kind} file ({type(exc).__name__}: {exc})") from None
+        raise ModelFileError(
+            f"{path}: not a readable {kind} file ({type(exc).__name__}: {exc})"
+        ) from None
     if _KIND not in arrays or _VERSION not in arrays:
         raise ModelFileError(f"{path}: not an mns_ros model file (no kind/format version)")
     found = str(arrays.pop(_KIND))
@@ -77,8 +90,10 @@ def load_npz(path: str | os.PathLike, kind: str, versions: int | tuple[int, ...]
         raise ModelFileError(f"{path}: holds a {found}, expected a {kind}")
     version = int(arrays.pop(_VERSION))
     if version not in accepted:
-        raise ModelFileError(f"{path}: {kind} format version {version}, this mns_ros reads "
-                             f"version {', '.join(map(str, accepted))}")
+        raise ModelFileError(
+            f"{path}: {kind} format version {version}, this mns_ros reads "
+            f"version {', '.join(map(str, accepted))}"
+        )
     try:
         meta = json.loads(str(arrays.pop(_META))) if _META in arrays else {}
     except json.JSONDecodeError as exc:

@@ -5,6 +5,7 @@ Exactly k ones, always: distances are ranked with a stable sort, so among equal 
 the lower unit index wins (deterministic, independent of platform and numpy version).
 Both functions work over the last axis and keep any leading axes (a batch of responses).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -12,10 +13,14 @@ import numpy as np
 
 def _check(d, k) -> tuple[np.ndarray, int]:
     a = np.asarray(d)
-    if a.dtype == object or not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
+    if a.dtype == object or not (
+        np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)
+    ):
         raise ValueError(f"d: expected real distances, got dtype {a.dtype}")
     if a.ndim == 0 or a.shape[-1] == 0:
-        raise ValueError(f"d: expected an array of distances over units (last axis), got shape {a.shape}")
+        raise ValueError(
+            f"d: expected an array of distances over units (last axis), got shape {a.shape}"
+        )
     if np.issubdtype(a.dtype, np.floating) and np.isnan(a).any():
         raise ValueError("d: holds NaN")
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
@@ -45,7 +50,9 @@ def code_from_indices(indices, n_units: int, dtype=np.uint8) -> np.ndarray:
     """The binary code (n_units,) with ones at ``indices`` (e.g. ``SparseCode.active``)."""
     idx = np.asarray(indices)
     if idx.ndim != 1 or (idx.size and not np.issubdtype(idx.dtype, np.integer)):
-        raise ValueError(f"indices: expected a 1-D array of unit indices, got shape {idx.shape} dtype {idx.dtype}")
+        raise ValueError(
+            f"indices: expected a 1-D array of unit indices, got shape {idx.shape} dtype {idx.dtype}"
+        )
     if idx.size and (idx.min() < 0 or idx.max() >= n_units):
         raise ValueError(f"indices: unit indices must be in 0..{n_units - 1}")
     if np.unique(idx).size != idx.size:

@@ -17,6 +17,7 @@ Invariance measures for STSa (the thesis judged invariance by eye, Fig. 5.21b):
 - perspective_invariance: how often the perspectives of one grasp instance share a winner;
 - label_purity: how well a map's units separate labels (grasp types).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -55,7 +56,9 @@ def topographic_error(best, second, cols: int) -> float:
     b = np.asarray(best)
     s = np.asarray(second)
     if b.shape != s.shape or b.ndim != 1 or b.size == 0:
-        raise ValueError(f"best/second: expected equal non-empty 1-D arrays, got {b.shape} and {s.shape}")
+        raise ValueError(
+            f"best/second: expected equal non-empty 1-D arrays, got {b.shape} and {s.shape}"
+        )
     if int(cols) < 1:
         raise ValueError(f"cols: expected >= 1, got {cols}")
     adjacent = (np.abs(b // cols - s // cols) <= 1) & (np.abs(b % cols - s % cols) <= 1) & (b != s)
@@ -65,10 +68,12 @@ def topographic_error(best, second, cols: int) -> float:
 def map_measures(winners, second, qerr, n_units: int, cols: int) -> dict[str, float]:
     """WD, entropy, QE and TE of one pass over the data (see the module docstring)."""
     q = np.asarray(qerr, dtype=float)
-    return {"wd": winner_discrimination(winners, n_units),
-            "entropy": winner_entropy(winners, n_units),
-            "qe": float(q.mean()),
-            "te": topographic_error(winners, second, cols)}
+    return {
+        "wd": winner_discrimination(winners, n_units),
+        "entropy": winner_entropy(winners, n_units),
+        "qe": float(q.mean()),
+        "te": topographic_error(winners, second, cols),
+    }
 
 
 def association_measures(output, target) -> dict[str, np.ndarray]:
@@ -77,11 +82,15 @@ def association_measures(output, target) -> dict[str, np.ndarray]:
     out = np.asarray(output, dtype=float)
     tgt = np.asarray(target, dtype=float)
     if out.shape[-2:] != tgt.shape:
-        raise ValueError(f"output: shape {out.shape} does not end with the target shape {tgt.shape}")
+        raise ValueError(
+            f"output: shape {out.shape} does not end with the target shape {tgt.shape}"
+        )
     correct = (out > 0.5) == (tgt > 0.5)
-    return {"pat_succ": correct.all(axis=-1).mean(axis=-1),
-            "bit_succ": correct.mean(axis=(-2, -1)),
-            "mse": ((out - tgt) ** 2).mean(axis=(-2, -1))}
+    return {
+        "pat_succ": correct.all(axis=-1).mean(axis=-1),
+        "bit_succ": correct.mean(axis=(-2, -1)),
+        "mse": ((out - tgt) ** 2).mean(axis=(-2, -1)),
+    }
 
 
 def perspective_invariance(winners) -> dict[str, float]:
@@ -94,8 +103,10 @@ def perspective_invariance(winners) -> dict[str, float]:
     n_views = w.shape[1]
     same = w[:, :, None] == w[:, None, :]
     iu = np.triu_indices(n_views, 1)
-    return {"all_same": float((w == w[:, :1]).all(axis=1).mean()),
-            "pairwise": float(same[:, iu[0], iu[1]].mean())}
+    return {
+        "all_same": float((w == w[:, :1]).all(axis=1).mean()),
+        "pairwise": float(same[:, iu[0], iu[1]].mean()),
+    }
 
 
 def label_purity(winners, labels) -> float:
@@ -105,7 +116,9 @@ def label_purity(winners, labels) -> float:
     w = np.asarray(winners)
     y = np.asarray(labels)
     if w.shape != y.shape or w.ndim != 1 or w.size == 0:
-        raise ValueError(f"winners/labels: expected equal non-empty 1-D arrays, got {w.shape} and {y.shape}")
+        raise ValueError(
+            f"winners/labels: expected equal non-empty 1-D arrays, got {w.shape} and {y.shape}"
+        )
     _, y_idx = np.unique(y, return_inverse=True)
     _, w_idx = np.unique(w, return_inverse=True)
     counts = np.zeros((w_idx.max() + 1, y_idx.max() + 1), dtype=np.int64)

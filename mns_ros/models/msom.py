@@ -24,9 +24,11 @@ Choices where the thesis is silent (documented in docs/NEURAL_CORE.md):
 - the sequence response is the distance vector d after the last step (the thesis group's
   code does the same); k-WTA over it gives the sparse code.
 """
+
 from __future__ import annotations
 
 import os
+
 import numpy as np
 
 from . import _msom_kernels as K
@@ -62,9 +64,19 @@ class MSOM:
     ``responses(sequences)``, ``winners(seq)``, ``measures(sequences)``.
     """
 
-    def __init__(self, rows: int, cols: int, dim: int, alpha: float = 0.3, beta: float = 0.5,
-                 gamma: float = 0.1, sigma_start: float | None = None, sigma_end: float = 0.5,
-                 seed: int | None = 0, init_scale: float = 0.1):
+    def __init__(
+        self,
+        rows: int,
+        cols: int,
+        dim: int,
+        alpha: float = 0.3,
+        beta: float = 0.5,
+        gamma: float = 0.1,
+        sigma_start: float | None = None,
+        sigma_end: float = 0.5,
+        seed: int | None = 0,
+        init_scale: float = 0.1,
+    ):
         self.rows = _check_positive_int("rows", rows)
         self.cols = _check_positive_int("cols", cols)
         self.dim = _check_positive_int("dim", dim)
@@ -97,8 +109,10 @@ class MSOM:
         return self.rows * self.cols
 
     def __repr__(self) -> str:
-        return (f"MSOM({self.rows}x{self.cols}, dim={self.dim}, alpha={self.alpha}, beta={self.beta}, "
-                f"gamma={self.gamma}, epochs_trained={self.epochs_trained})")
+        return (
+            f"MSOM({self.rows}x{self.cols}, dim={self.dim}, alpha={self.alpha}, beta={self.beta}, "
+            f"gamma={self.gamma}, epochs_trained={self.epochs_trained})"
+        )
 
     def _check_input(self, s, name: str = "s") -> np.ndarray:
         x = np.asarray(s, dtype=np.float64)
@@ -111,8 +125,9 @@ class MSOM:
     def _pack(self, sequences, name: str = "sequences"):
         """Sequences -> (data (total, dim) float64, starts, lengths)."""
         if isinstance(sequences, np.ndarray) and sequences.ndim == 2:
-            raise ValueError(f"{name}: expected a list of (T, {self.dim}) arrays; for one sequence "
-                             f"pass [seq]")
+            raise ValueError(
+                f"{name}: expected a list of (T, {self.dim}) arrays; for one sequence pass [seq]"
+            )
         seqs = [np.asarray(s, dtype=np.float64) for s in sequences]
         if not seqs:
             raise ValueError(f"{name}: no sequences")
@@ -153,8 +168,21 @@ class MSOM:
         win = np.empty(len(data), dtype=np.int64)
         second = np.empty(len(data), dtype=np.int64)
         qerr = np.empty(len(data))
-        K.run(self.w, self.c, data, starts, lengths, self.alpha, self.beta, d_all, keep_all,
-              d_last, win, second, qerr)
+        K.run(
+            self.w,
+            self.c,
+            data,
+            starts,
+            lengths,
+            self.alpha,
+            self.beta,
+            d_all,
+            keep_all,
+            d_last,
+            win,
+            second,
+            qerr,
+        )
         return d_all, d_last, win, second, qerr, starts, lengths
 
     def distances(self, seq) -> np.ndarray:
@@ -184,8 +212,15 @@ class MSOM:
         _, _, win, second, qerr, _, _ = self._run(sequences, False)
         return map_measures(win, second, qerr, self.n_units, self.cols)
 
-    def train(self, sequences, epochs: int, rng: np.random.Generator | int | None = None,
-              progress: bool = True, shuffle: bool = True, callback=None) -> list[dict]:
+    def train(
+        self,
+        sequences,
+        epochs: int,
+        rng: np.random.Generator | int | None = None,
+        progress: bool = True,
+        shuffle: bool = True,
+        callback=None,
+    ) -> list[dict]:
         """Train on ``sequences`` (list of (T, dim) arrays) for ``epochs`` epochs (see the
         module docstring for the order and the sigma schedule). Returns the history: per
         epoch ``{epoch, sigma, wd, entropy, qe, te}``, measured on the winners of that
@@ -205,9 +240,25 @@ class MSOM:
         try:
             for e in range(epochs):
                 order = gen.permutation(len(starts)) if shuffle else np.arange(len(starts))
-                s = K.train_epoch(self.w, self.c, data, starts, lengths, order.astype(np.int64),
-                                  self.alpha, self.beta, self.gamma, self.cols, self.sigma_start,
-                                  self.sigma_end, s, total, win, second, qerr)
+                s = K.train_epoch(
+                    self.w,
+                    self.c,
+                    data,
+                    starts,
+                    lengths,
+                    order.astype(np.int64),
+                    self.alpha,
+                    self.beta,
+                    self.gamma,
+                    self.cols,
+                    self.sigma_start,
+                    self.sigma_end,
+                    s,
+                    total,
+                    win,
+                    second,
+                    qerr,
+                )
                 self.epochs_trained += 1
                 entry = {"epoch": self.epochs_trained, "sigma": self._sigma_at(s - 1, total)}
                 entry.update(map_measures(win, second, qerr, self.n_units, self.cols))
@@ -229,31 +280,56 @@ class MSOM:
 
     # ------------------------------------------------------------------ files
     def params(self) -> dict:
-        return {"rows": self.rows, "cols": self.cols, "dim": self.dim, "alpha": self.alpha,
-                "beta": self.beta, "gamma": self.gamma, "sigma_start": self.sigma_start,
-                "sigma_end": self.sigma_end, "init_scale": self.init_scale}
+        return {
+            "rows": self.rows,
+            "cols": self.cols,
+            "dim": self.dim,
+            "alpha": self.alpha,
+            "beta": self.beta,
+            "gamma": self.gamma,
+            "sigma_start": self.sigma_start,
+            "sigma_end": self.sigma_end,
+            "init_scale": self.init_scale,
+        }
 
     def save(self, path: str | os.PathLike, meta: dict | None = None) -> None:
         """One ``.npz`` file (kind ``msom``): weights, parameters, epochs trained, the
         generator state (so training resumes reproducibly) and any extra ``meta``."""
-        info = {"params": self.params(), "epochs_trained": self.epochs_trained,
-                "seed": self.seed, "rng_state": self.rng.bit_generator.state, "user": dict(meta or {})}
+        info = {
+            "params": self.params(),
+            "epochs_trained": self.epochs_trained,
+            "seed": self.seed,
+            "rng_state": self.rng.bit_generator.state,
+            "user": dict(meta or {}),
+        }
         save_npz(path, KIND, VERSION, {"w": self.w, "c": self.c}, info)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "MSOM":
+    def load(cls, path: str | os.PathLike) -> MSOM:
         """Read a file written by :meth:`save`; ModelFileError if it is not one."""
         arrays, meta, _ = load_npz(path, KIND, VERSION, required=("w", "c"))
         try:
             p = meta["params"]
-            m = cls(p["rows"], p["cols"], p["dim"], p["alpha"], p["beta"], p["gamma"],
-                    p["sigma_start"], p["sigma_end"], seed=meta.get("seed"), init_scale=p["init_scale"])
+            m = cls(
+                p["rows"],
+                p["cols"],
+                p["dim"],
+                p["alpha"],
+                p["beta"],
+                p["gamma"],
+                p["sigma_start"],
+                p["sigma_end"],
+                seed=meta.get("seed"),
+                init_scale=p["init_scale"],
+            )
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"{os.fspath(path)}: damaged MSOM parameters ({exc})") from None
         shape = (m.n_units, m.dim)
         if arrays["w"].shape != shape or arrays["c"].shape != shape:
-            raise ModelFileError(f"{os.fspath(path)}: MSOM weights have shape {arrays['w'].shape}/"
-                                 f"{arrays['c'].shape}, expected {shape}")
+            raise ModelFileError(
+                f"{os.fspath(path)}: MSOM weights have shape {arrays['w'].shape}/"
+                f"{arrays['c'].shape}, expected {shape}"
+            )
         m.w = np.ascontiguousarray(arrays["w"], dtype=np.float64)
         m.c = np.ascontiguousarray(arrays["c"], dtype=np.float64)
         if not (np.isfinite(m.w).all() and np.isfinite(m.c).all()):
@@ -268,8 +344,17 @@ class MSOM:
         return m
 
 
-def reference_train_step(w: np.ndarray, c: np.ndarray, s: np.ndarray, prev: int, alpha: float,
-                         beta: float, gamma: float, sigma: float, cols: int) -> int:
+def reference_train_step(
+    w: np.ndarray,
+    c: np.ndarray,
+    s: np.ndarray,
+    prev: int,
+    alpha: float,
+    beta: float,
+    gamma: float,
+    sigma: float,
+    cols: int,
+) -> int:
     """One training step in plain per-step numpy, eq. 3.29-3.32 written out as array
     expressions: the reference the compiled kernel is tested and benchmarked against.
     Updates w, c in place and returns the winner."""
@@ -278,7 +363,7 @@ def reference_train_step(w: np.ndarray, c: np.ndarray, s: np.ndarray, prev: int,
     best = int(np.argmin(d))
     idx = np.arange(w.shape[0])
     g2 = (idx // cols - best // cols) ** 2 + (idx % cols - best % cols) ** 2
-    h = gamma * np.exp(-g2 / sigma ** 2)
+    h = gamma * np.exp(-g2 / sigma**2)
     w += h[:, None] * (s - w)
     c += h[:, None] * (q - c)
     return best
@@ -288,4 +373,5 @@ def _progress(total: int, desc: str, enabled: bool):
     if not enabled:
         return None
     from tqdm import tqdm
+
     return tqdm(total=total, desc=desc, unit="epoch", leave=False, dynamic_ncols=True)

@@ -35,6 +35,7 @@ Readings of what the thesis leaves open (each a parameter; docs/NEURAL_CORE.md):
 - the STSa winner (``winner``) is the unit of largest final activation a; ``som_winner``
   is the plain SOM winner argmin d.
 """
+
 from __future__ import annotations
 
 import os
@@ -54,10 +55,23 @@ NORMALIZE = ("none", "sum")
 class STSa:
     """SOM with lateral weights on a rows x cols grid for ``dim``-dimensional inputs."""
 
-    def __init__(self, rows: int, cols: int, dim: int, alpha: float = 0.1, alpha_lat: float = 0.5,
-                 lam: float = 0.01, sigma_start: float | None = None, sigma_end: float = 0.5,
-                 sigma_lat: float | None = None, a_b: str = "receiving", settle_steps: int = 1,
-                 normalize: str = "sum", seed: int | None = 0, init_scale: float = 0.1):
+    def __init__(
+        self,
+        rows: int,
+        cols: int,
+        dim: int,
+        alpha: float = 0.1,
+        alpha_lat: float = 0.5,
+        lam: float = 0.01,
+        sigma_start: float | None = None,
+        sigma_end: float = 0.5,
+        sigma_lat: float | None = None,
+        a_b: str = "receiving",
+        settle_steps: int = 1,
+        normalize: str = "sum",
+        seed: int | None = 0,
+        init_scale: float = 0.1,
+    ):
         self.rows = positive_int("rows", rows)
         self.cols = positive_int("cols", cols)
         self.dim = positive_int("dim", dim)
@@ -78,7 +92,9 @@ class STSa:
         self.a_b = a_b
         self.settle_steps = positive_int("settle_steps", settle_steps)
         if normalize not in NORMALIZE:
-            raise ValueError(f"normalize: expected one of {', '.join(NORMALIZE)}, got {normalize!r}")
+            raise ValueError(
+                f"normalize: expected one of {', '.join(NORMALIZE)}, got {normalize!r}"
+            )
         self.normalize = normalize
         self.init_scale = float(init_scale)
         if not np.isfinite(self.init_scale) or self.init_scale < 0:
@@ -99,14 +115,18 @@ class STSa:
         return self.rows * self.cols
 
     def __repr__(self) -> str:
-        return (f"STSa({self.rows}x{self.cols}, dim={self.dim}, alpha={self.alpha}, "
-                f"alpha_lat={self.alpha_lat}, lam={self.lam}, normalize={self.normalize!r})")
+        return (
+            f"STSa({self.rows}x{self.cols}, dim={self.dim}, alpha={self.alpha}, "
+            f"alpha_lat={self.alpha_lat}, lam={self.lam}, normalize={self.normalize!r})"
+        )
 
     # ------------------------------------------------------------------ activation
     def _inputs(self, x, name: str = "x") -> tuple[np.ndarray, bool]:
         arr = np.asarray(x, dtype=np.float64)
         if arr.ndim not in (1, 2) or arr.shape[-1] != self.dim or arr.size == 0:
-            raise ValueError(f"{name}: expected shape ({self.dim},) or (P, {self.dim}), got {arr.shape}")
+            raise ValueError(
+                f"{name}: expected shape ({self.dim},) or (P, {self.dim}), got {arr.shape}"
+            )
         if not np.isfinite(arr).all():
             raise ValueError(f"{name}: holds NaN or infinite values")
         return np.atleast_2d(arr), arr.ndim == 1
@@ -154,7 +174,9 @@ class STSa:
         d = self._dist(X)
         part = np.argsort(d, axis=1, kind="stable")[:, :2]
         second = part[:, 1] if self.n_units > 1 else part[:, 0]
-        return map_measures(part[:, 0], second, d[np.arange(len(X)), part[:, 0]], self.n_units, self.cols)
+        return map_measures(
+            part[:, 0], second, d[np.arange(len(X)), part[:, 0]], self.n_units, self.cols
+        )
 
     # ------------------------------------------------------------------ learning
     def _sigma_at(self, s: int, total: int) -> float:
@@ -168,11 +190,11 @@ class STSa:
         a_som = np.exp(-d)
         a = self._settle(a_som[None, :])[0]
         best = int(np.argmin(d))
-        h = np.exp(-self._grid2[best] / sigma ** 2)
+        h = np.exp(-self._grid2[best] / sigma**2)
         self.w += (self.alpha * h)[:, None] * (x - self.w)
         if self.alpha_lat > 0:
             s_lat = sigma if self.sigma_lat is None else self.sigma_lat
-            g = np.exp(-self._grid2 / s_lat ** 2)
+            g = np.exp(-self._grid2 / s_lat**2)
             a_b = a[:, None] if self.a_b == "receiving" else a[best]
             with np.errstate(over="ignore", invalid="ignore"):
                 dw = self.alpha_lat * (self.lam * g + (1.0 - self.lam) * a_b) * a[None, :]
@@ -182,8 +204,15 @@ class STSa:
                 self.w_lat /= self.w_lat.sum(axis=1, keepdims=True)
         return best
 
-    def train(self, X, epochs: int, rng: np.random.Generator | int | None = None,
-              progress: bool = True, shuffle: bool = True, callback=None) -> list[dict]:
+    def train(
+        self,
+        X,
+        epochs: int,
+        rng: np.random.Generator | int | None = None,
+        progress: bool = True,
+        shuffle: bool = True,
+        callback=None,
+    ) -> list[dict]:
         """Train on the rows of X (P, dim) for ``epochs`` epochs, each presenting every row
         once in a fresh random order; sigma shrinks linearly over the whole call. Returns
         per-epoch ``{epoch, sigma, wd, entropy, qe, te, lat_row_sum, a_max}`` (map measures
@@ -198,7 +227,10 @@ class STSa:
         bar = None
         if progress:
             from tqdm import tqdm
-            bar = tqdm(total=epochs, desc=f"STSa {self.rows}x{self.cols}", unit="epoch", leave=False)
+
+            bar = tqdm(
+                total=epochs, desc=f"STSa {self.rows}x{self.cols}", unit="epoch", leave=False
+            )
         s = 0
         try:
             for _ in range(epochs):
@@ -211,7 +243,8 @@ class STSa:
                 if not np.isfinite(self.w_lat).all():
                     raise FloatingPointError(
                         f"STSa lateral weights overflowed in epoch {self.epochs_trained}: eq. 5.3 as "
-                        f"written only increases them (normalize='none'); use normalize='sum'")
+                        f"written only increases them (normalize='none'); use normalize='sum'"
+                    )
                 entry = {"epoch": self.epochs_trained, "sigma": self._sigma}
                 entry.update(self.measures(X))
                 entry["lat_row_sum"] = float(self.w_lat.sum(axis=1).mean())
@@ -228,20 +261,35 @@ class STSa:
 
     # ------------------------------------------------------------------ files
     def params(self) -> dict:
-        return {"rows": self.rows, "cols": self.cols, "dim": self.dim, "alpha": self.alpha,
-                "alpha_lat": self.alpha_lat, "lam": self.lam, "sigma_start": self.sigma_start,
-                "sigma_end": self.sigma_end, "sigma_lat": self.sigma_lat, "a_b": self.a_b,
-                "settle_steps": self.settle_steps, "normalize": self.normalize,
-                "init_scale": self.init_scale}
+        return {
+            "rows": self.rows,
+            "cols": self.cols,
+            "dim": self.dim,
+            "alpha": self.alpha,
+            "alpha_lat": self.alpha_lat,
+            "lam": self.lam,
+            "sigma_start": self.sigma_start,
+            "sigma_end": self.sigma_end,
+            "sigma_lat": self.sigma_lat,
+            "a_b": self.a_b,
+            "settle_steps": self.settle_steps,
+            "normalize": self.normalize,
+            "init_scale": self.init_scale,
+        }
 
     def save(self, path: str | os.PathLike, meta: dict | None = None) -> None:
-        info = {"params": self.params(), "epochs_trained": self.epochs_trained, "seed": self.seed,
-                "sigma": self._sigma, "rng_state": self.rng.bit_generator.state,
-                "user": dict(self.meta, **(meta or {}))}
+        info = {
+            "params": self.params(),
+            "epochs_trained": self.epochs_trained,
+            "seed": self.seed,
+            "sigma": self._sigma,
+            "rng_state": self.rng.bit_generator.state,
+            "user": dict(self.meta, **(meta or {})),
+        }
         save_npz(path, KIND, VERSION, {"w": self.w, "w_lat": self.w_lat}, info)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "STSa":
+    def load(cls, path: str | os.PathLike) -> STSa:
         arrays, meta, _ = load_npz(path, KIND, VERSION, required=("w", "w_lat"))
         where = os.fspath(path)
         try:
@@ -250,8 +298,10 @@ class STSa:
             raise ModelFileError(f"{where}: damaged STSa parameters ({exc})") from None
         n = m.n_units
         if arrays["w"].shape != (n, m.dim) or arrays["w_lat"].shape != (n, n):
-            raise ModelFileError(f"{where}: STSa weights have shape {arrays['w'].shape}/{arrays['w_lat'].shape}, "
-                                 f"expected {(n, m.dim)}/{(n, n)}")
+            raise ModelFileError(
+                f"{where}: STSa weights have shape {arrays['w'].shape}/{arrays['w_lat'].shape}, "
+                f"expected {(n, m.dim)}/{(n, n)}"
+            )
         for name in ("w", "w_lat"):
             if not np.isfinite(arrays[name]).all():
                 raise ModelFileError(f"{where}: {name} holds NaN or infinite values")

@@ -1,9 +1,10 @@
 """One grasp in the MuJoCo scene, driven by the executive policy, with its success test
 and (optionally) its record: motor sequence and keypoints, one row per control step."""
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -11,8 +12,8 @@ from ..sim import tasks
 from ..sim.arm import ArmSim
 from .executive import ExecutivePolicy, ObjectInfo
 
-LIFT_MIN = 0.05     # m above the object's resting height
-HOLD_MIN = 1.0      # s held at or above LIFT_MIN after the sequence ends
+LIFT_MIN = 0.05  # m above the object's resting height
+HOLD_MIN = 1.0  # s held at or above LIFT_MIN after the sequence ends
 SIZE_DIMS = {"power": 2, "side": 3, "precision": 1}
 
 
@@ -21,11 +22,11 @@ class GraspRecord:
     grasp: str
     placement: tasks.Placement
     success: bool
-    lifted: float                      # height above rest at the end of the hold (m)
-    held: float                        # s at >= LIFT_MIN during the hold
-    motor: np.ndarray                  # (T, 16) measured joint angles after each step
-    targets: np.ndarray                # (T, 16) commanded joint angles
-    keypoints: np.ndarray              # (T, 20, 3) in the actor's root frame
+    lifted: float  # height above rest at the end of the hold (m)
+    held: float  # s at >= LIFT_MIN during the hold
+    motor: np.ndarray  # (T, 16) measured joint angles after each step
+    targets: np.ndarray  # (T, 16) commanded joint angles
+    keypoints: np.ndarray  # (T, 20, 3) in the actor's root frame
     phases: list[str] = field(default_factory=list)
 
 
@@ -34,7 +35,7 @@ def object_info(sim: ArmSim, actor: str = "self") -> ObjectInfo:
     st = sim.object_state(actor)
     p, R = sim.object_in_actor_frame(actor)
     yaw = float(np.arctan2(R[1, 0], R[0, 0]))
-    return ObjectInfo(st.grasp, p, st.size[:SIZE_DIMS[st.grasp]].copy(), yaw)
+    return ObjectInfo(st.grasp, p, st.size[: SIZE_DIMS[st.grasp]].copy(), yaw)
 
 
 def to_actor_frame(sim: ArmSim, points: np.ndarray, actor: str) -> np.ndarray:
@@ -42,20 +43,28 @@ def to_actor_frame(sim: ArmSim, points: np.ndarray, actor: str) -> np.ndarray:
     return (points - H[:3, 3]) @ H[:3, :3]
 
 
-def run_grasp(sim: ArmSim, policy: ExecutivePolicy, placement: tasks.Placement,
-              actor: str = "self", start: np.ndarray | None = None, reset: bool = True,
-              hold: float = HOLD_MIN, record: bool = True,
-              on_step: Callable[[str, ArmSim], None] | None = None) -> GraspRecord:
+def run_grasp(
+    sim: ArmSim,
+    policy: ExecutivePolicy,
+    placement: tasks.Placement,
+    actor: str = "self",
+    start: np.ndarray | None = None,
+    reset: bool = True,
+    hold: float = HOLD_MIN,
+    record: bool = True,
+    on_step: Callable[[str, ArmSim], None] | None = None,
+) -> GraspRecord:
     """Place the object, run the grasp sequence to its end, hold ``hold`` seconds, and
     judge it: lifted >= 5 cm and held >= 1 s (``hold`` >= HOLD_MIN) counts as success.
     ``on_step(phase, sim)`` is called after every control step of the sequence."""
     from .executive import HOME
+
     if reset:
         sim.reset(HOME if start is None else start)
     elif start is not None:
         sim.set_posture(start, actor)
     sim.place_object(placement.grasp, placement.xy, placement.size, placement.yaw, actor=actor)
-    sim.step()                                   # let the object settle on the table
+    sim.step()  # let the object settle on the table
     rest = sim.object_state(actor).position[2]
     policy.begin(object_info(sim, actor), sim.joint_positions(actor))
     motor, targets, kps, phases = [], [], [], []
@@ -82,6 +91,14 @@ def run_grasp(sim: ArmSim, policy: ExecutivePolicy, placement: tasks.Placement,
         held = held + sim.control_dt if height >= LIFT_MIN else 0.0
     success = held >= HOLD_MIN - 1e-9
     empty = np.zeros((0, 16))
-    return GraspRecord(placement.grasp, placement, bool(success), float(height), float(held),
-                       np.array(motor) if motor else empty, np.array(targets) if targets else empty,
-                       np.array(kps) if kps else np.zeros((0, 20, 3)), phases)
+    return GraspRecord(
+        placement.grasp,
+        placement,
+        bool(success),
+        float(height),
+        float(held),
+        np.array(motor) if motor else empty,
+        np.array(targets) if targets else empty,
+        np.array(kps) if kps else np.zeros((0, 20, 3)),
+        phases,
+    )

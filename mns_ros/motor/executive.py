@@ -33,6 +33,7 @@ REACH (target pre-grasp, hand opening into the pre-shape) -> APPROACH (target gr
 step to 8 cm above the grasp, hand held) -> done. A phase ends when its target is reached within tolerance or after its step
 budget; sequences are 21-40 steps (the power grasp 32-34: its approach ends on its budget).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -48,12 +49,12 @@ from ..sim import tasks
 
 N_ARM, N_HAND = kin.N_ARM, kin.N_MOTORS - kin.N_ARM
 LO, HI = kin.JOINT_RANGE[:, 0], kin.JOINT_RANGE[:, 1]
-DQ_ARM = 0.15            # rad per control step at |a| = 1, far from the target
-DQ_APPROACH = 0.04       # at most this during the approach: the hand comes in slowly
+DQ_ARM = 0.15  # rad per control step at |a| = 1, far from the target
+DQ_APPROACH = 0.04  # at most this during the approach: the hand comes in slowly
 DQ_HAND = 0.35
-N_CLOSE = 6              # closure steps of the grasp network
-POS_SCALE, ROT_SCALE = 0.05, 0.5      # coarse error scales
-POS_FINE, ROT_FINE = 0.01, 0.1        # fine error scales (saturate at 1)
+N_CLOSE = 6  # closure steps of the grasp network
+POS_SCALE, ROT_SCALE = 0.05, 0.5  # coarse error scales
+POS_FINE, ROT_FINE = 0.01, 0.1  # fine error scales (saturate at 1)
 
 N_REACH_STATE = N_ARM + 3 + 3 + 3 + 3 + len(GRASPS)
 N_GRASP_STATE = 2 * len(GRASPS)
@@ -63,8 +64,8 @@ PHASES = ("reach", "approach", "grasp", "lift", "done")
 BUDGET = {"reach": 14, "approach": 12, "grasp": N_CLOSE, "lift": 8}
 TOLERANCE = {"reach": (0.012, 0.12), "approach": (0.0025, 0.05), "lift": (0.012, 0.12)}
 TARGET_OF = {"reach": "pregrasp", "approach": "grasp", "lift": "lift"}
-PRESHAPE_STEPS = 6       # the hand reaches its pre-shape over this many reach steps
-LIFT_RATE = 0.02         # m per step: the lift target rises from the grasp pose to 8 cm
+PRESHAPE_STEPS = 6  # the hand reaches its pre-shape over this many reach steps
+LIFT_RATE = 0.02  # m per step: the lift target rises from the grasp pose to 8 cm
 
 # The robot's starting posture ("home"): the hand 14 cm above the table to the right of
 # the workspace (root (-0.21, 0.27, 0.09)), so that reaching paths come from the side and
@@ -83,16 +84,29 @@ def one_hot(grasp: np.ndarray | int, n: int = len(GRASPS)) -> np.ndarray:
     return np.eye(n)[g]
 
 
-def reach_state(q_arm: np.ndarray, grasp: np.ndarray | int, point: np.ndarray,
-                p_target: np.ndarray, R_target: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def reach_state(
+    q_arm: np.ndarray,
+    grasp: np.ndarray | int,
+    point: np.ndarray,
+    p_target: np.ndarray,
+    R_target: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(state (..., 22), position error (..., 3) m, rotation error (..., 3) rad). The pose
     error enters twice: coarse (5 cm, 0.5 rad per unit) and fine (1 cm, 0.1 rad per unit,
     saturating at 1) so that the last millimetres still move the inputs."""
     e_p, e_r = kin.pose_error(q_arm, point, p_target, R_target)
     g = np.broadcast_to(one_hot(grasp), q_arm.shape[:-1] + (len(GRASPS),))
-    s = np.concatenate([rescale(q_arm, LO[:N_ARM], HI[:N_ARM]),
-                        np.clip(e_p / POS_SCALE, -5, 5), np.clip(e_r / ROT_SCALE, -5, 5),
-                        np.tanh(e_p / POS_FINE), np.tanh(e_r / ROT_FINE), g], axis=-1)
+    s = np.concatenate(
+        [
+            rescale(q_arm, LO[:N_ARM], HI[:N_ARM]),
+            np.clip(e_p / POS_SCALE, -5, 5),
+            np.clip(e_r / ROT_SCALE, -5, 5),
+            np.tanh(e_p / POS_FINE),
+            np.tanh(e_r / ROT_FINE),
+            g,
+        ],
+        axis=-1,
+    )
     return s, e_p, e_r
 
 
@@ -128,7 +142,7 @@ def closure_target(a: np.ndarray, preshape: np.ndarray) -> np.ndarray:
     c_k = clip(0.5 + 0.75 a_k, 0, 1) of the way from the pre-shape to the closed limit
     (a = 0: half closed; a >= 2/3: closed as far as the joints go, a firm squeeze)."""
     c = np.clip(0.5 + 0.75 * np.clip(a, -1, 1), 0.0, 1.0)
-    frac = SYNERGIES @ c                      # per motor; 0 for motors outside the synergies
+    frac = SYNERGIES @ c  # per motor; 0 for motors outside the synergies
     return preshape + frac * (HI[N_ARM:] - preshape)
 
 
@@ -158,6 +172,7 @@ def grasp_state(grasp: int, size_feat: float) -> np.ndarray:
 @dataclass
 class ObjectInfo:
     """What the executive needs of its target object, in the acting arm's root frame."""
+
     grasp: str
     position: np.ndarray
     size: np.ndarray
@@ -171,7 +186,7 @@ class _Episode:
     targets: dict
     size_feat: float
     phase: str = "reach"
-    k: int = 0                  # steps in the current phase
+    k: int = 0  # steps in the current phase
     steps: int = 0
     cmd: np.ndarray | None = None
     start_hand: np.ndarray | None = None
@@ -186,11 +201,15 @@ class ExecutivePolicy:
 
     def __init__(self, reach: CACLA, grasp: CACLA, meta: dict[str, Any] | None = None):
         if reach.n_state != N_REACH_STATE or reach.n_action != N_ARM:
-            raise ValueError(f"reach network must map {N_REACH_STATE} -> {N_ARM}, "
-                             f"got {reach.n_state} -> {reach.n_action}")
+            raise ValueError(
+                f"reach network must map {N_REACH_STATE} -> {N_ARM}, "
+                f"got {reach.n_state} -> {reach.n_action}"
+            )
         if grasp.n_state != N_GRASP_STATE or grasp.n_action != N_GRASP_ACTION:
-            raise ValueError(f"grasp network must map {N_GRASP_STATE} -> {N_GRASP_ACTION}, "
-                             f"got {grasp.n_state} -> {grasp.n_action}")
+            raise ValueError(
+                f"grasp network must map {N_GRASP_STATE} -> {N_GRASP_ACTION}, "
+                f"got {grasp.n_state} -> {grasp.n_action}"
+            )
         self.reach, self.grasp = reach, grasp
         self.meta = dict(meta or {})
         self.explore_reach = False
@@ -203,8 +222,14 @@ class ExecutivePolicy:
         g = grasp_index(obj.grasp)
         q = np.asarray(q, dtype=float)
         targets = tasks.grasp_targets(obj.grasp, obj.position, obj.size, obj.yaw)
-        self.episode = _Episode(obj.grasp, g, targets, size_feature(obj.grasp, obj.size),
-                                cmd=q.copy(), start_hand=q[N_ARM:].copy())
+        self.episode = _Episode(
+            obj.grasp,
+            g,
+            targets,
+            size_feature(obj.grasp, obj.size),
+            cmd=q.copy(),
+            start_hand=q[N_ARM:].copy(),
+        )
 
     @property
     def done(self) -> bool:
@@ -229,7 +254,7 @@ class ExecutivePolicy:
             return ep.cmd.copy()
         cmd = ep.cmd.copy()
         if ep.phase == "grasp":
-            if ep.k == 0:       # the grasp network decides the closure once per grasp
+            if ep.k == 0:  # the grasp network decides the closure once per grasp
                 s = grasp_state(ep.g, ep.size_feat)
                 ep.closure = self.grasp.act(s, explore=self.explore_grasp)
                 ep.log.append(("grasp", s, ep.closure))
@@ -239,9 +264,10 @@ class ExecutivePolicy:
         else:
             t = self.target(ep.phase, ep.k)
             s, e_p, e_r = reach_state(q[:N_ARM], ep.g, t.point, t.position, t.rotation)
-            a = self.reach.act(s, explore=self.explore_reach)     # executed action, in [-1, 1]
-            cmd[:N_ARM] = np.clip(q[:N_ARM] + reach_step(e_p, e_r, ep.phase == "approach") * a,
-                                  LO[:N_ARM], HI[:N_ARM])
+            a = self.reach.act(s, explore=self.explore_reach)  # executed action, in [-1, 1]
+            cmd[:N_ARM] = np.clip(
+                q[:N_ARM] + reach_step(e_p, e_r, ep.phase == "approach") * a, LO[:N_ARM], HI[:N_ARM]
+            )
             if ep.phase == "reach":
                 f = min(1.0, (ep.k + 1) / PRESHAPE_STEPS)
                 cmd[N_ARM:] = ep.start_hand + f * (tasks.preshape(ep.grasp) - ep.start_hand)
@@ -287,18 +313,25 @@ class ExecutivePolicy:
             ep.phase = PHASES[PHASES.index(ep.phase) + 1]
             ep.k = 0
             if ep.phase == "grasp":
-                ep.cmd[:N_ARM] = q[:N_ARM]   # hold the arm where it is
+                ep.cmd[:N_ARM] = q[:N_ARM]  # hold the arm where it is
 
     # --- files --------------------------------------------------------------------------
     def save(self, path: str) -> None:
-        save_npz(path, KIND, VERSION, {**self.reach.arrays("reach_"), **self.grasp.arrays("grasp_")},
-                 meta={"reach": self.reach.hyper(), "grasp": self.grasp.hyper(), **self.meta})
+        save_npz(
+            path,
+            KIND,
+            VERSION,
+            {**self.reach.arrays("reach_"), **self.grasp.arrays("grasp_")},
+            meta={"reach": self.reach.hyper(), "grasp": self.grasp.hyper(), **self.meta},
+        )
 
     @classmethod
-    def load(cls, path: str, seed: int = 0) -> "ExecutivePolicy":
+    def load(cls, path: str, seed: int = 0) -> ExecutivePolicy:
         """A saved policy; ``seed`` seeds both networks' exploration noise (used only
         when exploring, e.g. when training continues)."""
-        arrays, meta, _ = load_npz(path, KIND, VERSION, required=("reach_actor_W1", "grasp_actor_W1"))
+        arrays, meta, _ = load_npz(
+            path, KIND, VERSION, required=("reach_actor_W1", "grasp_actor_W1")
+        )
         rng = np.random.default_rng(seed)
         reach = CACLA.from_arrays(arrays, meta.get("reach", {}), "reach_", str(path), rng=rng)
         grasp = CACLA.from_arrays(arrays, meta.get("grasp", {}), "grasp_", str(path), rng=rng)
@@ -312,13 +345,32 @@ KIND = "executive_policy"
 VERSION = 1
 
 
-def new_networks(seed: int, n_hidden_reach: int = 64, n_hidden_grasp: int = 64) -> tuple[CACLA, CACLA]:
+def new_networks(
+    seed: int, n_hidden_reach: int = 64, n_hidden_grasp: int = 64
+) -> tuple[CACLA, CACLA]:
     rng = np.random.default_rng(seed)
     # gamma = 0: each reach step is judged by the progress it makes (the reward is the
     # drop of a logarithmic pose distance); longer horizons learned markedly worse here.
     # The updates of a batch of 128 are summed: twice these rates diverged for 4 of 5 seeds.
-    reach = CACLA(N_REACH_STATE, N_ARM, n_hidden_reach, alpha_actor=0.0005, alpha_critic=0.001,
-                  gamma=0.0, sigma=0.3, rng=rng, batch_mean=False)
-    grasp = CACLA(N_GRASP_STATE, N_GRASP_ACTION, n_hidden_grasp, alpha_actor=0.05, alpha_critic=0.05,
-                  gamma=0.0, sigma=0.4, rng=rng)
+    reach = CACLA(
+        N_REACH_STATE,
+        N_ARM,
+        n_hidden_reach,
+        alpha_actor=0.0005,
+        alpha_critic=0.001,
+        gamma=0.0,
+        sigma=0.3,
+        rng=rng,
+        batch_mean=False,
+    )
+    grasp = CACLA(
+        N_GRASP_STATE,
+        N_GRASP_ACTION,
+        n_hidden_grasp,
+        alpha_actor=0.05,
+        alpha_critic=0.05,
+        gamma=0.0,
+        sigma=0.4,
+        rng=rng,
+    )
     return reach, grasp

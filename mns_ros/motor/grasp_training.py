@@ -15,6 +15,7 @@ touch as the skin would feel it; a push from one side earns nothing, and rewardi
 touch made the thumb alone press the can) + 0.5 x the height reached / 5 cm (clipped to
 [0, 1]). Any success outranks any failure.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -25,7 +26,7 @@ from ..sim.arm import ArmSim
 from . import executive as ex
 from .episode import LIFT_MIN, object_info, run_grasp
 
-GRIP_FULL = 1.5      # N of opposed grip force that earns the full grip reward
+GRIP_FULL = 1.5  # N of opposed grip force that earns the full grip reward
 SUCCESS_REWARD = 1.5
 
 
@@ -40,7 +41,9 @@ def grasp_reward(success: bool, grip: float, lifted: float) -> float:
     return 0.5 * grip + 0.5 * float(np.clip(lifted / LIFT_MIN, 0.0, 1.0))
 
 
-def reach_pregrasp_kinematic(policy: ex.ExecutivePolicy, obj: ex.ObjectInfo, q0: np.ndarray) -> np.ndarray:
+def reach_pregrasp_kinematic(
+    policy: ex.ExecutivePolicy, obj: ex.ObjectInfo, q0: np.ndarray
+) -> np.ndarray:
     """Run the reach phase on the kinematic model (servos assumed to track) and return
     the posture at which the approach would start."""
     policy.begin(obj, q0)
@@ -50,10 +53,15 @@ def reach_pregrasp_kinematic(policy: ex.ExecutivePolicy, obj: ex.ObjectInfo, q0:
     return q
 
 
-def grasp_episode(sim: ArmSim, policy: ex.ExecutivePolicy, placement: tasks.Placement,
-                  rng: np.random.Generator, learn: bool = True) -> dict:
+def grasp_episode(
+    sim: ArmSim,
+    policy: ex.ExecutivePolicy,
+    placement: tasks.Placement,
+    rng: np.random.Generator,
+    learn: bool = True,
+) -> dict:
     start = ex.HOME.copy()
-    start[:ex.N_ARM] += rng.uniform(-np.radians(10), np.radians(10), ex.N_ARM)
+    start[: ex.N_ARM] += rng.uniform(-np.radians(10), np.radians(10), ex.N_ARM)
     start = np.clip(start, ex.LO, ex.HI)
     # where the reach network would bring the arm (kinematic), then physics from there
     sim.reset(start)
@@ -63,7 +71,7 @@ def grasp_episode(sim: ArmSim, policy: ex.ExecutivePolicy, placement: tasks.Plac
     forces: list[float] = []
 
     def on_step(phase: str, s: ArmSim) -> None:
-        if policy.episode.log[-1][0] in ("grasp", "close"):     # a closure step
+        if policy.episode.log[-1][0] in ("grasp", "close"):  # a closure step
             contacts.append(s.contacts())
             forces.append(s.grip_force())
 
@@ -76,9 +84,16 @@ def grasp_episode(sim: ArmSim, policy: ex.ExecutivePolicy, placement: tasks.Plac
     return dict(success=rec.success, lifted=rec.lifted, grasp=placement.grasp)
 
 
-def train_grasp(sim: ArmSim, policy: ex.ExecutivePolicy, episodes: int, rng: np.random.Generator,
-                sigma: tuple[float, float] = (1.0, 0.05), progress=None, window: int = 60,
-                grasps: tuple[str, ...] = GRASPS) -> list[dict]:
+def train_grasp(
+    sim: ArmSim,
+    policy: ex.ExecutivePolicy,
+    episodes: int,
+    rng: np.random.Generator,
+    sigma: tuple[float, float] = (1.0, 0.05),
+    progress=None,
+    window: int = 60,
+    grasps: tuple[str, ...] = GRASPS,
+) -> list[dict]:
     """Train the grasp network for ``episodes`` physics episodes (grasp types in turn)."""
     policy.explore_reach, policy.explore_grasp = False, True
     recent: list[dict] = []
@@ -89,8 +104,10 @@ def train_grasp(sim: ArmSim, policy: ex.ExecutivePolicy, episodes: int, rng: np.
         out = grasp_episode(sim, policy, tasks.sample_placement(grasp, rng), rng)
         recent = (recent + [out])[-window:]
         if i % 30 == 29 or i == episodes - 1:
-            rates = {g: float(np.mean([o["success"] for o in recent if o["grasp"] == g] or [0.0]))
-                     for g in grasps}
+            rates = {
+                g: float(np.mean([o["success"] for o in recent if o["grasp"] == g] or [0.0]))
+                for g in grasps
+            }
             curve.append(dict(episodes=i + 1, sigma=policy.grasp.sigma, **rates))
             if progress is not None:
                 progress.set_postfix({g[:4]: f"{v:.2f}" for g, v in rates.items()})

@@ -24,6 +24,7 @@ low = some hand keypoint, with the hand in its pre-shape, below the table top + 
 ``REWARD_MODE = distance_reward`` (r = -0.1 d_after - 1 [low]) is the alternative that
 was measured against it and learned worse (docs/BODY.md).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -61,13 +62,19 @@ def _sample_targets(rng: np.random.Generator, n: int):
 def distance(e_p: np.ndarray, e_r: np.ndarray) -> np.ndarray:
     """Logarithmic pose distance: the last millimetres count as much as the first
     centimetres."""
-    return np.log1p(np.linalg.norm(e_p, axis=-1) / 0.005) + np.log1p(np.linalg.norm(e_r, axis=-1) / 0.05)
+    return np.log1p(np.linalg.norm(e_p, axis=-1) / 0.005) + np.log1p(
+        np.linalg.norm(e_r, axis=-1) / 0.05
+    )
 
 
-def _reward(d_before: np.ndarray, e_p: np.ndarray, e_r: np.ndarray, q_arm: np.ndarray,
-            pre: np.ndarray) -> np.ndarray:
+def _reward(
+    d_before: np.ndarray, e_p: np.ndarray, e_r: np.ndarray, q_arm: np.ndarray, pre: np.ndarray
+) -> np.ndarray:
     # keypoints are capsule axes; the finger surfaces lie up to 7.5 mm further out
-    low = kin.keypoints(np.concatenate([q_arm, pre], axis=-1))[..., 2].min(axis=-1) < mdl.TABLE_TOP + TABLE_CLEARANCE
+    low = (
+        kin.keypoints(np.concatenate([q_arm, pre], axis=-1))[..., 2].min(axis=-1)
+        < mdl.TABLE_TOP + TABLE_CLEARANCE
+    )
     return REWARD_MODE(d_before, distance(e_p, e_r)) - 1.0 * low
 
 
@@ -86,9 +93,12 @@ def run_batch(net: CACLA, rng: np.random.Generator, n: int, learn: bool, explore
     """Run n parallel reach episodes; returns per-episode final (position, angle) errors
     at the grasp target (end of the approach phase) and the mean reward."""
     g, P, R, point, pre = _sample_targets(rng, n)
-    q = np.clip(ex.HOME[:ex.N_ARM] + rng.uniform(-START_NOISE, START_NOISE, (n, ex.N_ARM)),
-                ex.LO[:ex.N_ARM], ex.HI[:ex.N_ARM])
-    phase = np.zeros(n, dtype=int)     # index into REACH_PHASES; 3 = finished
+    q = np.clip(
+        ex.HOME[: ex.N_ARM] + rng.uniform(-START_NOISE, START_NOISE, (n, ex.N_ARM)),
+        ex.LO[: ex.N_ARM],
+        ex.HI[: ex.N_ARM],
+    )
+    phase = np.zeros(n, dtype=int)  # index into REACH_PHASES; 3 = finished
     k = np.zeros(n, dtype=int)
     grasp_err = np.full((n, 2), np.inf)
     budget = np.array([ex.BUDGET[p] for p in REACH_PHASES])
@@ -100,12 +110,14 @@ def run_batch(net: CACLA, rng: np.random.Generator, n: int, learn: bool, explore
         i = rows[live]
         ph = phase[i]
         Pt = P[ph, i]
-        lifting = ph == 2     # the lift target rises LIFT_RATE per step from the grasp pose
-        Pt[lifting, 2] = P[1, i[lifting], 2] + np.minimum(tasks.LIFT, ex.LIFT_RATE * (k[i[lifting]] + 1))
+        lifting = ph == 2  # the lift target rises LIFT_RATE per step from the grasp pose
+        Pt[lifting, 2] = P[1, i[lifting], 2] + np.minimum(
+            tasks.LIFT, ex.LIFT_RATE * (k[i[lifting]] + 1)
+        )
         s, e_p0, e_r0 = ex.reach_state(q[i], g[i], point[i], Pt, R[ph, i])
-        a = net.act(s, explore=explore)      # the executed action, within [-1, 1]
+        a = net.act(s, explore=explore)  # the executed action, within [-1, 1]
         step = ex.reach_step(e_p0, e_r0, ph == 1)[:, None]
-        q2 = np.clip(q[i] + step * a, ex.LO[:ex.N_ARM], ex.HI[:ex.N_ARM])
+        q2 = np.clip(q[i] + step * a, ex.LO[: ex.N_ARM], ex.HI[: ex.N_ARM])
         s2, e_p, e_r = ex.reach_state(q2, g[i], point[i], Pt, R[ph, i])
         r = _reward(distance(e_p0, e_r0), e_p, e_r, q2, pre[i])
         if learn:
@@ -114,8 +126,10 @@ def run_batch(net: CACLA, rng: np.random.Generator, n: int, learn: bool, explore
         q[i] = q2
         k[i] += 1
         dp, dr = np.linalg.norm(e_p, axis=-1), np.linalg.norm(e_r, axis=-1)
-        e_fp, e_fr = kin.pose_error(q2, point[i], P[ph, i], R[ph, i])   # against the final target
-        reached = (np.linalg.norm(e_fp, axis=-1) < tol[ph, 0]) & (np.linalg.norm(e_fr, axis=-1) < tol[ph, 1])
+        e_fp, e_fr = kin.pose_error(q2, point[i], P[ph, i], R[ph, i])  # against the final target
+        reached = (np.linalg.norm(e_fp, axis=-1) < tol[ph, 0]) & (
+            np.linalg.norm(e_fr, axis=-1) < tol[ph, 1]
+        )
         reached &= ~((ph == 0) & (k[i] < ex.PRESHAPE_STEPS))
         switch = reached | (k[i] >= budget[ph])
         at_grasp = switch & (ph == 1)
@@ -125,8 +139,14 @@ def run_batch(net: CACLA, rng: np.random.Generator, n: int, learn: bool, explore
     return grasp_err, float(np.mean(rewards))
 
 
-def train_reach(net: CACLA, episodes: int, rng: np.random.Generator, batch: int = 128,
-                sigma: tuple[float, float] = (0.3, 0.02), progress=None) -> list[dict]:
+def train_reach(
+    net: CACLA,
+    episodes: int,
+    rng: np.random.Generator,
+    batch: int = 128,
+    sigma: tuple[float, float] = (0.3, 0.02),
+    progress=None,
+) -> list[dict]:
     """Train ``net`` on ``episodes`` kinematic reach episodes. Exploration sigma falls
     geometrically from sigma[0] to sigma[1]. Returns a learning curve."""
     n_iter = max(1, int(np.ceil(episodes / batch)))
@@ -136,19 +156,31 @@ def train_reach(net: CACLA, episodes: int, rng: np.random.Generator, batch: int 
         err, mean_r = run_batch(net, rng, batch, learn=True, explore=True)
         if it % 10 == 0 or it == n_iter - 1:
             ok = (err[:, 0] < CLOSE[0]) & (err[:, 1] < CLOSE[1])
-            curve.append(dict(episodes=(it + 1) * batch, sigma=net.sigma, reward=mean_r,
-                              reached=float(ok.mean()), pos_err_mm=float(np.median(err[:, 0]) * 1000)))
+            curve.append(
+                dict(
+                    episodes=(it + 1) * batch,
+                    sigma=net.sigma,
+                    reward=mean_r,
+                    reached=float(ok.mean()),
+                    pos_err_mm=float(np.median(err[:, 0]) * 1000),
+                )
+            )
         if progress is not None:
             progress.update(batch)
             if curve:
-                progress.set_postfix(reached=f"{curve[-1]['reached']:.2f}",
-                                     err_mm=f"{curve[-1]['pos_err_mm']:.1f}")
+                progress.set_postfix(
+                    reached=f"{curve[-1]['reached']:.2f}", err_mm=f"{curve[-1]['pos_err_mm']:.1f}"
+                )
     return curve
 
 
 def evaluate_reach(net: CACLA, rng: np.random.Generator, n: int = 512) -> dict:
     err, mean_r = run_batch(net, rng, n, learn=False, explore=False)
     ok = (err[:, 0] < CLOSE[0]) & (err[:, 1] < CLOSE[1])
-    return dict(reached=float(ok.mean()), pos_err_mm_median=float(np.median(err[:, 0]) * 1000),
-                pos_err_mm_p90=float(np.quantile(err[:, 0], 0.9) * 1000),
-                rot_err_deg_median=float(np.degrees(np.median(err[:, 1]))), reward=mean_r)
+    return dict(
+        reached=float(ok.mean()),
+        pos_err_mm_median=float(np.median(err[:, 0]) * 1000),
+        pos_err_mm_p90=float(np.quantile(err[:, 0], 0.9) * 1000),
+        rot_err_deg_median=float(np.degrees(np.median(err[:, 1]))),
+        reward=mean_r,
+    )

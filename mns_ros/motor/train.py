@@ -4,6 +4,7 @@ A motor model directory holds ``executive.npz`` (both CACLA networks, kind
 ``executive_policy``) and ``training.json`` (seed, profile, learning curves, timings),
 plus ``training.png`` (the learning curves).
 """
+
 from __future__ import annotations
 
 import json
@@ -40,10 +41,10 @@ CACLA_VARIANTS = ("var", "plain")
 
 @dataclass
 class Profile:
-    reach_episodes: int = 200_000    # kinematic, 128 in parallel
-    grasp_episodes: int = 2400       # physics
+    reach_episodes: int = 200_000  # kinematic, 128 in parallel
+    grasp_episodes: int = 2400  # physics
     seed: int = 0
-    grasp_cacla: str = "var"         # see CACLA_VARIANTS above
+    grasp_cacla: str = "var"  # see CACLA_VARIANTS above
 
 
 def policy_path(directory: str) -> str:
@@ -52,49 +53,79 @@ def policy_path(directory: str) -> str:
 
 def train(profile: Profile, out_dir: str, progress: bool = True) -> dict:
     from tqdm import tqdm
+
     os.makedirs(out_dir, exist_ok=True)
     rng = np.random.default_rng(profile.seed)
     if profile.grasp_cacla not in CACLA_VARIANTS:
-        raise ValueError(f"grasp_cacla must be one of {', '.join(CACLA_VARIANTS)}, got '{profile.grasp_cacla}'")
+        raise ValueError(
+            f"grasp_cacla must be one of {', '.join(CACLA_VARIANTS)}, got '{profile.grasp_cacla}'"
+        )
     reach, grasp = ex.new_networks(profile.seed)
     grasp.variance_scaled = profile.grasp_cacla == "var"
     policy = ex.ExecutivePolicy(reach, grasp)
     t0 = time.perf_counter()
-    with tqdm(total=profile.reach_episodes, desc="reach (kinematic)", unit="ep",
-              disable=not progress, mininterval=1.0) as bar:
+    with tqdm(
+        total=profile.reach_episodes,
+        desc="reach (kinematic)",
+        unit="ep",
+        disable=not progress,
+        mininterval=1.0,
+    ) as bar:
         reach_curve = reach_training.train_reach(reach, profile.reach_episodes, rng, progress=bar)
     t1 = time.perf_counter()
-    reach_eval = reach_training.evaluate_reach(reach, np.random.default_rng(profile.seed + EVAL_SEED_OFFSET))
+    reach_eval = reach_training.evaluate_reach(
+        reach, np.random.default_rng(profile.seed + EVAL_SEED_OFFSET)
+    )
     sim = ArmSim()
-    with tqdm(total=profile.grasp_episodes, desc="grasp (physics)", unit="ep",
-              disable=not progress, mininterval=1.0) as bar:
-        grasp_curve = grasp_training.train_grasp(sim, policy, profile.grasp_episodes, rng, progress=bar)
+    with tqdm(
+        total=profile.grasp_episodes,
+        desc="grasp (physics)",
+        unit="ep",
+        disable=not progress,
+        mininterval=1.0,
+    ) as bar:
+        grasp_curve = grasp_training.train_grasp(
+            sim, policy, profile.grasp_episodes, rng, progress=bar
+        )
     t2 = time.perf_counter()
     reach.sigma = grasp.sigma = 0.0
-    summary = dict(profile=asdict(profile), reach_seconds=t1 - t0, grasp_seconds=t2 - t1,
-                   reach_eval_kinematic=reach_eval, reach_curve=reach_curve, grasp_curve=grasp_curve)
+    summary = dict(
+        profile=asdict(profile),
+        reach_seconds=t1 - t0,
+        grasp_seconds=t2 - t1,
+        reach_eval_kinematic=reach_eval,
+        reach_curve=reach_curve,
+        grasp_curve=grasp_curve,
+    )
     policy.meta = dict(profile=asdict(profile), trained_by="mns motor train")
     policy.save(policy_path(out_dir))
     with open(os.path.join(out_dir, TRAINING_FILE), "w") as f:
         json.dump(summary, f, indent=1)
     try:
         plot_curves(summary, os.path.join(out_dir, "training.png"))
-    except Exception:  # noqa: BLE001 - the picture is a convenience
+    except Exception:
         pass
     return summary
 
 
 def plot_curves(summary: dict, path: str) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6))
     rc = summary["reach_curve"]
     a.plot([c["episodes"] for c in rc], [c["pos_err_mm"] for c in rc], label="median error (mm)")
     a.set_yscale("log")
     a.set_xlabel("reach episodes (kinematic)")
     a2 = a.twinx()
-    a2.plot([c["episodes"] for c in rc], [c["reached"] for c in rc], color="C1", label="within 4 mm, 3.4 deg")
+    a2.plot(
+        [c["episodes"] for c in rc],
+        [c["reached"] for c in rc],
+        color="C1",
+        label="within 4 mm, 3.4 deg",
+    )
     a2.set_ylim(0, 1)
     a.set_title("reach network")
     a.legend(loc="upper center", fontsize=8)
@@ -117,12 +148,19 @@ def load_policy(directory: str) -> ex.ExecutivePolicy:
     return ex.ExecutivePolicy.load(path)
 
 
-def evaluate(policy: ex.ExecutivePolicy, trials: int, seed: int = 0, progress: bool = True,
-             sim: ArmSim | None = None) -> dict:
+def evaluate(
+    policy: ex.ExecutivePolicy,
+    trials: int,
+    seed: int = 0,
+    progress: bool = True,
+    sim: ArmSim | None = None,
+) -> dict:
     """Deterministic grasps of ``trials`` fresh placements per type (a seed stream apart
     from training's). Success: lifted >= 5 cm and held >= 1 s."""
     from tqdm import tqdm
+
     from ..data.generate import start_posture
+
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
     policy.explore_reach = policy.explore_grasp = False
@@ -133,10 +171,17 @@ def evaluate(policy: ex.ExecutivePolicy, trials: int, seed: int = 0, progress: b
     with tqdm(total=trials * len(GRASPS), desc="eval", unit="grasp", disable=not progress) as bar:
         for _ in range(trials):
             for g in GRASPS:
-                rec = run_grasp(sim, policy, tasks.sample_placement(g, rng), start=start_posture(rng))
+                rec = run_grasp(
+                    sim, policy, tasks.sample_placement(g, rng), start=start_posture(rng)
+                )
                 ok[g].append(rec.success)
                 lengths[g].append(len(rec.motor))
                 bar.update(1)
-    return {"success": {g: float(np.mean(v)) for g, v in ok.items()}, "trials": trials,
-            "sequence_length": {g: dict(min=int(min(v)), mean=float(np.mean(v)), max=int(max(v)))
-                                for g, v in lengths.items()}}
+    return {
+        "success": {g: float(np.mean(v)) for g, v in ok.items()},
+        "trials": trials,
+        "sequence_length": {
+            g: dict(min=int(min(v)), mean=float(np.mean(v)), max=int(max(v)))
+            for g, v in lengths.items()
+        },
+    }

@@ -1,12 +1,14 @@
 """What several nodes share: the run directory parameter, simulation-time stamps, grasp
 event checks, and :class:`GatedStream`, which drives a :class:`~mns_ros.nodes.gate.SequenceGate`
 from a node's event and stream subscriptions."""
+
 from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
-from typing import Any, Callable
+from typing import Any
 
 from builtin_interfaces.msg import Time
 from mns_msgs.msg import GraspEvent
@@ -23,9 +25,11 @@ PHASES = (GraspEvent.PHASE_START, GraspEvent.PHASE_END, GraspEvent.PHASE_RESULT)
 def activity_params(activations: str, image_topic: str) -> tuple[Param, ...]:
     """The parameters every map node has for showing its activity: ``activations`` says
     what fills SparseCode.activations, ``image_topic`` where the mono8 picture goes."""
-    return (Param("publish_activations", True, f"fill SparseCode.activations with {activations}"),
-            Param("activity_image", True, f"publish {image_topic} (sensor_msgs/Image mono8)"),
-            Param("image_scale", 8, "pixels per unit side in the activity picture", range=(1, 64)))
+    return (
+        Param("publish_activations", True, f"fill SparseCode.activations with {activations}"),
+        Param("activity_image", True, f"publish {image_topic} (sensor_msgs/Image mono8)"),
+        Param("image_scale", 8, "pixels per unit side in the activity picture", range=(1, 64)),
+    )
 
 
 # --- the trained run ---------------------------------------------------------------------
@@ -33,6 +37,7 @@ def shipped_run_dir() -> str:
     """The run the repository ships (made by ``mns train``): ``runs/default`` of a source
     checkout, else the installed ``share/mns_ros/runs/default``."""
     from .graph import share_path
+
     return share_path(SHIPPED_RUN)
 
 
@@ -48,13 +53,18 @@ def _check_run_dir(value: str) -> str | None:
     return None
 
 
-RUN_DIR = Param("run_dir", "", "trained run directory (mns train --out); empty: the shipped run",
-                check=_check_run_dir)
+RUN_DIR = Param(
+    "run_dir",
+    "",
+    "trained run directory (mns train --out); empty: the shipped run",
+    check=_check_run_dir,
+)
 
 
 def run_dir(node: MnsNode):
     """The node's trained run (a RunDir of its ``run_dir`` parameter)."""
     from ..pipeline.rundir import RunDir
+
     return RunDir(resolve_run_dir(node.p.run_dir))
 
 
@@ -64,6 +74,7 @@ def loading():
     stops the node with that message."""
     from ..models.io import ModelFileError
     from ..pipeline.rundir import RunDirError
+
     try:
         yield
     except (RunDirError, ModelFileError) as exc:
@@ -83,14 +94,23 @@ def seconds_to_ns(t: float) -> int:
 def check_event(msg: GraspEvent) -> GraspEvent:
     """``msg``, or BadMessage naming the first field of a GraspEvent that is out of its range."""
     if msg.phase not in PHASES:
-        raise BadMessage("bad_event", f"GraspEvent phase {msg.phase}, expected 0 (START), 1 (END) or 2 (RESULT)")
+        raise BadMessage(
+            "bad_event", f"GraspEvent phase {msg.phase}, expected 0 (START), 1 (END) or 2 (RESULT)"
+        )
     if msg.grasp >= len(GRASPS):
-        raise BadMessage("bad_event", f"GraspEvent grasp {msg.grasp}, expected 0..{len(GRASPS) - 1}")
+        raise BadMessage(
+            "bad_event", f"GraspEvent grasp {msg.grasp}, expected 0..{len(GRASPS) - 1}"
+        )
     if msg.actor > GraspEvent.ACTOR_OTHER:
-        raise BadMessage("bad_event", f"GraspEvent actor {msg.actor}, expected 0 (SELF) or 1 (OTHER)")
+        raise BadMessage(
+            "bad_event", f"GraspEvent actor {msg.actor}, expected 0 (SELF) or 1 (OTHER)"
+        )
     if msg.perspective not in PERSPECTIVES:
-        raise BadMessage("bad_event", f"GraspEvent perspective {msg.perspective}, expected one of "
-                                      f"{', '.join(map(str, PERSPECTIVES))}")
+        raise BadMessage(
+            "bad_event",
+            f"GraspEvent perspective {msg.perspective}, expected one of "
+            f"{', '.join(map(str, PERSPECTIVES))}",
+        )
     if msg.sequence_id == 0:
         raise BadMessage("bad_event", "GraspEvent sequence_id 0 (ids start at 1)")
     return msg
@@ -107,10 +127,15 @@ class GatedStream:
     Stamps that go back in time (the simulator was reset, a bag is played again) start a
     new timeline. An END whose inputs do not all come is settled after ``end_timeout`` s."""
 
-    def __init__(self, node: MnsNode, handler, end_timeout: float,
-                 want: Callable[[GraspEvent], bool] = lambda ev: True,
-                 accepts: Callable[[GraspEvent, Any], bool] = lambda ev, payload: True,
-                 buffer: int = 512):
+    def __init__(
+        self,
+        node: MnsNode,
+        handler,
+        end_timeout: float,
+        want: Callable[[GraspEvent], bool] = lambda ev: True,
+        accepts: Callable[[GraspEvent, Any], bool] = lambda ev, payload: True,
+        buffer: int = 512,
+    ):
         self.node = node
         self.handler = handler
         self.want = want
@@ -141,8 +166,10 @@ class GatedStream:
 
     def input(self, t: int, payload: Any) -> None:
         if t < self.gate.last_input_ns:
-            self._new_timeline(f"an input stamped {t / 1e9:.3f} s after one at "
-                               f"{self.gate.last_input_ns / 1e9:.3f} s")
+            self._new_timeline(
+                f"an input stamped {t / 1e9:.3f} s after one at "
+                f"{self.gate.last_input_ns / 1e9:.3f} s"
+            )
         self._dispatch(self.gate.on_input(t, payload))
 
     def _new_timeline(self, why: str) -> None:
@@ -151,8 +178,9 @@ class GatedStream:
         self._last_start_ns = -1
         self._waiting_since = None
         self.node.count("time_resets")
-        self.node.get_logger().info(f"time went back ({why}): a new timeline; "
-                                    f"{pending} open sequence(s) dropped")
+        self.node.get_logger().info(
+            f"time went back ({why}): a new timeline; {pending} open sequence(s) dropped"
+        )
 
     def _dispatch(self, actions: list) -> None:
         for a in actions:
@@ -166,13 +194,19 @@ class GatedStream:
                     self.node.count("sequences_incomplete")
                     self.node.get_logger().warning(
                         f"sequence {a.seq}: {a.steps} of {a.expected if a.expected is not None else '?'} "
-                        f"step input(s) arrived; its final code is made from those")
+                        f"step input(s) arrived; its final code is made from those"
+                    )
                 if a.retracted:
                     self.node.count("steps_retracted", a.retracted)
                 self.handler.on_final(a)
-        self._waiting_since = (self._waiting_since or time.monotonic()) if self.gate.waiting_since_end else None
+        self._waiting_since = (
+            (self._waiting_since or time.monotonic()) if self.gate.waiting_since_end else None
+        )
 
     def _expire(self) -> None:
-        if self._waiting_since is not None and time.monotonic() - self._waiting_since >= self.end_timeout:
+        if (
+            self._waiting_since is not None
+            and time.monotonic() - self._waiting_since >= self.end_timeout
+        ):
             self._waiting_since = None
             self._dispatch(self.gate.expire())

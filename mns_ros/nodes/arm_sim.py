@@ -14,6 +14,7 @@ at home), ``~/pause`` (std_srvs/SetBool), ``~/step`` (mns_msgs/StepSim, while pa
 ``~/place_object`` (mns_msgs/PlaceObject). Time runs at ``real_time_factor`` times wall
 time (0: as fast as the machine goes); the achieved factor is on /diagnostics.
 """
+
 from __future__ import annotations
 
 import time
@@ -35,22 +36,27 @@ from .convert import BadMessage
 
 ACTORS = ("self", "other")
 TOPIC_PREFIX = {"self": "", "other": "demonstrator/"}
-FRAMES = {"self": "world", "other": "demonstrator/base"}      # the actors' root frames
+FRAMES = {"self": "world", "other": "demonstrator/base"}  # the actors' root frames
 OBJECT_TOPIC = {"self": "arm/object_pose", "other": "demonstrator/object_pose"}
-REACH_MARGIN = 0.03      # m beyond the task's placement ranges that is still in reach
-MAX_STEPS = 100_000      # per ~/step call
+REACH_MARGIN = 0.03  # m beyond the task's placement ranges that is still in reach
+MAX_STEPS = 100_000  # per ~/step call
 
 
 def command_targets(msg: JointState, names, current: np.ndarray) -> np.ndarray:
     """The 16 targets after a command: the named joints set, the others kept. BadMessage
     for unknown names, a length mismatch or non-finite values."""
     if len(msg.position) != len(msg.name):
-        raise BadMessage("wrong_length", f"command has {len(msg.name)} names but {len(msg.position)} positions")
+        raise BadMessage(
+            "wrong_length", f"command has {len(msg.name)} names but {len(msg.position)} positions"
+        )
     index = {n: i for i, n in enumerate(names)}
     unknown = [n for n in msg.name if n not in index]
     if unknown:
-        raise BadMessage("unknown_joint_names", f"command names unknown joint(s) {', '.join(unknown[:4])}; "
-                                                f"the arm's are {', '.join(names[:3])}, ...")
+        raise BadMessage(
+            "unknown_joint_names",
+            f"command names unknown joint(s) {', '.join(unknown[:4])}; "
+            f"the arm's are {', '.join(names[:3])}, ...",
+        )
     if not msg.name:
         raise BadMessage("wrong_length", "command names no joint")
     q = np.asarray(msg.position, dtype=np.float64)
@@ -66,8 +72,12 @@ class ArmSimNode(MnsNode):
     PARAMS = (
         Param("demonstrator", True, "put the demonstrator (the other agent) in the scene"),
         Param("substeps", 40, "mj_step calls per control step (x 2 ms)", range=(1, 1000)),
-        Param("real_time_factor", 1.0, "simulated seconds per wall second; 0: as fast as possible",
-              range=(0.0, 1000.0)),
+        Param(
+            "real_time_factor",
+            1.0,
+            "simulated seconds per wall second; 0: as fast as possible",
+            range=(0.0, 1000.0),
+        ),
         Param("start_paused", False, "start paused (advance with ~/step)"),
     )
 
@@ -75,6 +85,7 @@ class ArmSimNode(MnsNode):
         super().__init__(name or self.DEFAULT_NAME, **kwargs)
         from ..motor.executive import HOME
         from ..sim.arm import ArmSim
+
         self.home = HOME
         self.sim = ArmSim(demonstrator=self.p.demonstrator, substeps=self.p.substeps)
         self.sim.reset(HOME)
@@ -82,25 +93,35 @@ class ArmSimNode(MnsNode):
         self.names = list(self.sim.joint_names)
         self.paused = self.p.start_paused
         self.pub_clock = self.create_publisher(Clock, "/clock", STREAM)
-        self.pub_joints = {a: self.create_publisher(JointState, f"{TOPIC_PREFIX[a]}joint_states", STREAM)
-                           for a in self.actors}
-        self.pub_object = {a: self.create_publisher(PoseStamped, OBJECT_TOPIC[a], STREAM) for a in self.actors}
+        self.pub_joints = {
+            a: self.create_publisher(JointState, f"{TOPIC_PREFIX[a]}joint_states", STREAM)
+            for a in self.actors
+        }
+        self.pub_object = {
+            a: self.create_publisher(PoseStamped, OBJECT_TOPIC[a], STREAM) for a in self.actors
+        }
         self.pub_keypoints = self.create_publisher(Keypoints, "arm/keypoints", STREAM)
         for a in self.actors:
-            self.create_subscription(JointState, f"{TOPIC_PREFIX[a]}arm/command",
-                                     lambda m, a=a: self._on_command(a, m), STREAM)
+            self.create_subscription(
+                JointState,
+                f"{TOPIC_PREFIX[a]}arm/command",
+                lambda m, a=a: self._on_command(a, m),
+                STREAM,
+            )
         self.create_service(Trigger, "~/reset", self._reset)
         self.create_service(SetBool, "~/pause", self._pause)
         self.create_service(StepSim, "~/step", self._step_service)
         self.create_service(PlaceObject, "~/place_object", self._place)
         rtf = self.p.real_time_factor
         self.create_timer(self.sim.control_dt / rtf if rtf > 0 else 1e-4, self._tick)
-        self._rate = deque(maxlen=50)       # (wall, sim) of recent steps
+        self._rate = deque(maxlen=50)  # (wall, sim) of recent steps
         self._publish_state()
-        self.get_logger().info(f"MuJoCo scene{' with the demonstrator' if self.p.demonstrator else ''}, "
-                               f"control step {self.sim.control_dt * 1000:.0f} ms, real-time factor "
-                               f"{rtf:g}{' (as fast as possible)' if rtf == 0 else ''}"
-                               f"{', paused' if self.paused else ''}")
+        self.get_logger().info(
+            f"MuJoCo scene{' with the demonstrator' if self.p.demonstrator else ''}, "
+            f"control step {self.sim.control_dt * 1000:.0f} ms, real-time factor "
+            f"{rtf:g}{' (as fast as possible)' if rtf == 0 else ''}"
+            f"{', paused' if self.paused else ''}"
+        )
 
     # --- the loop ------------------------------------------------------------------------
     def _tick(self) -> None:
@@ -120,16 +141,22 @@ class ArmSimNode(MnsNode):
             js = JointState(name=self.names, position=self.sim.joint_positions(a).tolist())
             js.header.stamp = stamp
             self.pub_joints[a].publish(js)
-            kp = Keypoints(actor=ACTORS.index(a), perspective=int(round(self.sim.perspective)) if a == "other" else 0)
+            kp = Keypoints(
+                actor=ACTORS.index(a),
+                perspective=int(round(self.sim.perspective)) if a == "other" else 0,
+            )
             kp.header.stamp = stamp
             kp.header.frame_id = "world"
-            kp.points = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in self.sim.keypoints(a)]
+            kp.points = [
+                Point(x=float(x), y=float(y), z=float(z)) for x, y, z in self.sim.keypoints(a)
+            ]
             self.pub_keypoints.publish(kp)
             if self.sim.active[a] is not None:
                 self.pub_object[a].publish(self._object_pose(a, stamp))
 
     def _object_pose(self, actor: str, stamp) -> PoseStamped:
         import mujoco
+
         p, R = self.sim.object_in_actor_frame(actor)
         q = np.empty(4)
         mujoco.mju_mat2Quat(q, np.ascontiguousarray(R).ravel())
@@ -137,8 +164,12 @@ class ArmSimNode(MnsNode):
         msg.header.stamp = stamp
         msg.header.frame_id = FRAMES[actor]
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in p)
-        msg.pose.orientation.w, msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z = (
-            float(v) for v in q)
+        (
+            msg.pose.orientation.w,
+            msg.pose.orientation.x,
+            msg.pose.orientation.y,
+            msg.pose.orientation.z,
+        ) = (float(v) for v in q)
         return msg
 
     def diagnostic_values(self) -> dict[str, str]:
@@ -172,11 +203,19 @@ class ArmSimNode(MnsNode):
         response.success, response.message = True, "paused" if self.paused else "running"
         return response
 
-    def _step_service(self, request: StepSim.Request, response: StepSim.Response) -> StepSim.Response:
+    def _step_service(
+        self, request: StepSim.Request, response: StepSim.Response
+    ) -> StepSim.Response:
         if not self.paused:
-            response.success, response.message = False, "the simulator is running; pause it first (~/pause true)"
+            response.success, response.message = (
+                False,
+                "the simulator is running; pause it first (~/pause true)",
+            )
         elif not 1 <= request.steps <= MAX_STEPS:
-            response.success, response.message = False, f"steps = {request.steps}; allowed 1 .. {MAX_STEPS}"
+            response.success, response.message = (
+                False,
+                f"steps = {request.steps}; allowed 1 .. {MAX_STEPS}",
+            )
         else:
             for _ in range(request.steps):
                 self._advance()
@@ -184,33 +223,47 @@ class ArmSimNode(MnsNode):
         response.sim_time = time_msg(seconds_to_ns(self.sim.time))
         return response
 
-    def _place(self, request: PlaceObject.Request, response: PlaceObject.Response) -> PlaceObject.Response:
+    def _place(
+        self, request: PlaceObject.Request, response: PlaceObject.Response
+    ) -> PlaceObject.Response:
         problem = self._check_place(request)
         if problem:
             response.success, response.message = False, problem
             return response
         from ..sim.tasks import SIZE_RANGES
+
         grasp = GRASPS[request.grasp]
         actor = ACTORS[request.actor]
-        size = (np.asarray(request.size, dtype=float) if len(request.size)
-                else np.array([0.5 * (lo + hi) for lo, hi in SIZE_RANGES[grasp]]))
+        size = (
+            np.asarray(request.size, dtype=float)
+            if len(request.size)
+            else np.array([0.5 * (lo + hi) for lo, hi in SIZE_RANGES[grasp]])
+        )
         try:
             if actor == "other":
                 self.sim.set_perspective(float(request.perspective))
-            state = self.sim.place_object(grasp, (request.position.x, request.position.y), size,
-                                          float(request.yaw), actor=actor)
+            state = self.sim.place_object(
+                grasp,
+                (request.position.x, request.position.y),
+                size,
+                float(request.yaw),
+                actor=actor,
+            )
         except ValueError as exc:
             response.success, response.message = False, str(exc)
             return response
         self.count("objects_placed")
         response.sim_time = time_msg(seconds_to_ns(self.sim.time))
         response.success = True
-        response.message = (f"{grasp} object for {actor} at ({state.position[0]:.3f}, {state.position[1]:.3f}, "
-                            f"{state.position[2]:.3f}) m (world)")
+        response.message = (
+            f"{grasp} object for {actor} at ({state.position[0]:.3f}, {state.position[1]:.3f}, "
+            f"{state.position[2]:.3f}) m (world)"
+        )
         return response
 
     def _check_place(self, r: PlaceObject.Request) -> str | None:
         from ..sim.tasks import SIZE_RANGES, WORKSPACE_X, WORKSPACE_Y
+
         if r.grasp >= len(GRASPS):
             return f"grasp {r.grasp}: expected 0..{len(GRASPS) - 1}"
         if r.actor >= len(ACTORS):
@@ -218,15 +271,21 @@ class ArmSimNode(MnsNode):
         if ACTORS[r.actor] not in self.actors:
             return "this scene has no demonstrator (parameter demonstrator is false)"
         if r.actor == PlaceObject.Request.ACTOR_OTHER and r.perspective not in PERSPECTIVES:
-            return f"perspective {r.perspective}: expected one of {', '.join(map(str, PERSPECTIVES))}"
+            return (
+                f"perspective {r.perspective}: expected one of {', '.join(map(str, PERSPECTIVES))}"
+            )
         x, y = r.position.x, r.position.y
         if not (np.isfinite([x, y, r.yaw]).all()):
             return "position and yaw must be finite"
-        if not (WORKSPACE_X[0] - REACH_MARGIN <= x <= WORKSPACE_X[1] + REACH_MARGIN
-                and WORKSPACE_Y[0] - REACH_MARGIN <= y <= WORKSPACE_Y[1] + REACH_MARGIN):
-            return (f"position ({x:.3f}, {y:.3f}) m is out of the arm's reach: x in "
-                    f"{WORKSPACE_X[0] - REACH_MARGIN:.2f} .. {WORKSPACE_X[1] + REACH_MARGIN:.2f}, y in "
-                    f"{WORKSPACE_Y[0] - REACH_MARGIN:.2f} .. {WORKSPACE_Y[1] + REACH_MARGIN:.2f}")
+        if not (
+            WORKSPACE_X[0] - REACH_MARGIN <= x <= WORKSPACE_X[1] + REACH_MARGIN
+            and WORKSPACE_Y[0] - REACH_MARGIN <= y <= WORKSPACE_Y[1] + REACH_MARGIN
+        ):
+            return (
+                f"position ({x:.3f}, {y:.3f}) m is out of the arm's reach: x in "
+                f"{WORKSPACE_X[0] - REACH_MARGIN:.2f} .. {WORKSPACE_X[1] + REACH_MARGIN:.2f}, y in "
+                f"{WORKSPACE_Y[0] - REACH_MARGIN:.2f} .. {WORKSPACE_Y[1] + REACH_MARGIN:.2f}"
+            )
         need = len(SIZE_RANGES[GRASPS[r.grasp]])
         if len(r.size) not in (0, need):
             return f"size of a {GRASPS[r.grasp]} object: {need} values or none, got {len(r.size)}"

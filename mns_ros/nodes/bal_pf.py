@@ -10,6 +10,7 @@ The node keeps no state between messages: each output is a function of one input
 carries its sequence, step, final flag and stamp, so the node can be restarted mid-grasp
 and the graph carries on with the next code.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,7 +19,7 @@ from sensor_msgs.msg import Image
 
 from ..ros.qos import IMAGES, STREAM
 from ._common import RUN_DIR, activity_params, loading, run_dir
-from .base import MnsNode, Param, run
+from .base import MnsNode, run
 from .convert import activity_image, code_active, make_code
 
 
@@ -37,12 +38,15 @@ class BalPfNode(MnsNode):
         f5, stsp = self.mind.f5.msom, self.mind.stsp.msom
         self.f5_shape = (f5.rows, f5.cols, self.mind.f5.k)
         self.stsp_shape = (stsp.rows, stsp.cols, self.mind.stsp.k)
-        self.mind.mirror(np.arange(self.mind.stsp.k))           # warm up before the first grasp
+        self.mind.mirror(np.arange(self.mind.stsp.k))  # warm up before the first grasp
         self.mind.expected_visual(np.arange(self.mind.f5.k))
         self.pub_mirror = self.create_publisher(SparseCode, "f5/mirror", STREAM)
         self.pub_expected = self.create_publisher(SparseCode, "stsp/expected", STREAM)
-        self.pub_image = (self.create_publisher(Image, "f5/mirror/activity", IMAGES)
-                          if self.p.activity_image else None)
+        self.pub_image = (
+            self.create_publisher(Image, "f5/mirror/activity", IMAGES)
+            if self.p.activity_image
+            else None
+        )
         self.create_subscription(SparseCode, "stsp/code", self._on_stsp, STREAM)
         self.create_subscription(SparseCode, "f5/code", self._on_f5, STREAM)
         pf = self.mind.pf
@@ -54,10 +58,23 @@ class BalPfNode(MnsNode):
             return
         x_B, mirror = self.mind.mirror(active)
         rows, cols, _ = self.f5_shape
-        self.pub_mirror.publish(make_code("F5", rows, cols, mirror, msg.sequence_id, msg.step, msg.final,
-                                          msg.header.stamp, x_B if self.p.publish_activations else None))
+        self.pub_mirror.publish(
+            make_code(
+                "F5",
+                rows,
+                cols,
+                mirror,
+                msg.sequence_id,
+                msg.step,
+                msg.final,
+                msg.header.stamp,
+                x_B if self.p.publish_activations else None,
+            )
+        )
         if self.pub_image is not None:
-            self.pub_image.publish(activity_image(x_B, rows, cols, msg.header.stamp, "F5", self.p.image_scale))
+            self.pub_image.publish(
+                activity_image(x_B, rows, cols, msg.header.stamp, "F5", self.p.image_scale)
+            )
         self.count("mirror_codes")
 
     def _on_f5(self, msg: SparseCode) -> None:
@@ -66,8 +83,19 @@ class BalPfNode(MnsNode):
             return
         y_F, expected = self.mind.expected_visual(active)
         rows, cols, _ = self.stsp_shape
-        self.pub_expected.publish(make_code("STSp", rows, cols, expected, msg.sequence_id, msg.step, msg.final,
-                                            msg.header.stamp, y_F if self.p.publish_activations else None))
+        self.pub_expected.publish(
+            make_code(
+                "STSp",
+                rows,
+                cols,
+                expected,
+                msg.sequence_id,
+                msg.step,
+                msg.final,
+                msg.header.stamp,
+                y_F if self.p.publish_activations else None,
+            )
+        )
         self.count("expected_codes")
 
 

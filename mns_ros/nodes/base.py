@@ -1,49 +1,57 @@
 """What every mns node shares: declared and validated parameters, bad-input accounting
 (drop, warn once per cause with a rate limit, count on /diagnostics), and a ``main`` that
 exits cleanly on Ctrl-C or SIGTERM and with one clear line on a bad parameter."""
+
 from __future__ import annotations
 
 import os
 import sys
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 
 from ..ros.diagnostics import PLUMBING, match_values, status_array
 from ..ros.spin import spin_until_stopped
 from .convert import BadMessage
 
-WARN_PERIOD_S = 10.0        # at most one warning per cause in this period
+WARN_PERIOD_S = 10.0  # at most one warning per cause in this period
 DIAGNOSTICS_PERIOD_S = 1.0
 
 
 @dataclass(frozen=True)
 class Param:
     """A node parameter: default, description, and what values are allowed."""
+
     name: str
     default: Any
     description: str
-    range: tuple[float, float] | None = None      # inclusive, for numbers
-    choices: tuple[str, ...] | None = None         # for strings
-    check: Callable[[Any], str | None] | None = None   # returns what is wrong, or None
+    range: tuple[float, float] | None = None  # inclusive, for numbers
+    choices: tuple[str, ...] | None = None  # for strings
+    check: Callable[[Any], str | None] | None = None  # returns what is wrong, or None
 
     def descriptor(self) -> ParameterDescriptor:
         d = ParameterDescriptor(description=self.description, read_only=True)
         if self.range is not None and isinstance(self.default, bool):
             raise TypeError(f"parameter {self.name}: a bool has no range")
         if self.range is not None and isinstance(self.default, int):
-            d.integer_range = [IntegerRange(from_value=int(self.range[0]), to_value=int(self.range[1]), step=1)]
+            d.integer_range = [
+                IntegerRange(from_value=int(self.range[0]), to_value=int(self.range[1]), step=1)
+            ]
         elif self.range is not None:
-            d.floating_point_range = [FloatingPointRange(from_value=float(self.range[0]),
-                                                         to_value=float(self.range[1]), step=0.0)]
+            d.floating_point_range = [
+                FloatingPointRange(
+                    from_value=float(self.range[0]), to_value=float(self.range[1]), step=0.0
+                )
+            ]
         if self.choices:
             d.additional_constraints = "one of: " + ", ".join(self.choices)
         return d
@@ -99,7 +107,7 @@ class MnsNode(Node):
     PARAMS: Sequence[Param] = ()
 
     def __init__(self, name: str, **kwargs: Any):
-        self._matched_total: dict[str, int] = {}    # set before Node makes its publishers
+        self._matched_total: dict[str, int] = {}  # set before Node makes its publishers
         super().__init__(name, **kwargs)
         self.p = self._declare(self.PARAMS)
         self.drop = BadInput(self.get_logger())
@@ -135,6 +143,7 @@ class MnsNode(Node):
             self._matched_total[f"{side}_total{name}"] = info.total_count
             if hasattr(self, "_diagnostics"):
                 self._publish_diagnostics()
+
         return on_matched
 
     def _declare(self, params: Sequence[Param]) -> SimpleNamespace:
@@ -145,9 +154,12 @@ class MnsNode(Node):
             except InvalidParameterTypeException as exc:
                 raise ParameterError(
                     f"parameter '{p.name}' must be {_type_name(p.default)} ({p.allowed()}); "
-                    f"{str(exc).split(':')[0]}") from None
+                    f"{str(exc).split(':')[0]}"
+                ) from None
             except InvalidParameterValueException:
-                raise ParameterError(f"parameter '{p.name}' is out of range: allowed {p.allowed()}") from None
+                raise ParameterError(
+                    f"parameter '{p.name}' is out of range: allowed {p.allowed()}"
+                ) from None
             problem = None
             if p.choices and value not in p.choices:
                 problem = f"allowed {p.allowed()}"
@@ -176,9 +188,12 @@ class MnsNode(Node):
 
     def _publish_diagnostics(self) -> None:
         dropped = self.drop.total
-        message = (f"dropped {dropped} bad message(s): "
-                   + ", ".join(f"{c} {n}" for c, n in sorted(self.drop.counts.items()))
-                   if dropped else "ok")
+        message = (
+            f"dropped {dropped} bad message(s): "
+            + ", ".join(f"{c} {n}" for c, n in sorted(self.drop.counts.items()))
+            if dropped
+            else "ok"
+        )
         values = {f"dropped/{c}": str(n) for c, n in sorted(self.drop.counts.items())}
         values["dropped/total"] = str(dropped)
         values.update({k: str(v) for k, v in sorted(self.stats.items())})
@@ -191,8 +206,12 @@ class MnsNode(Node):
 
 
 def _type_name(value: Any) -> str:
-    return {bool: "true or false", int: "an integer", float: "a floating-point number (e.g. 1.0)",
-            str: "a string"}.get(type(value), type(value).__name__)
+    return {
+        bool: "true or false",
+        int: "an integer",
+        float: "a floating-point number (e.g. 1.0)",
+        str: "a string",
+    }.get(type(value), type(value).__name__)
 
 
 def _node_name(node_class: type, argv: Sequence[str]) -> str:
@@ -200,7 +219,7 @@ def _node_name(node_class: type, argv: Sequence[str]) -> str:
     for a in argv:
         for prefix in ("__node:=", "__name:="):
             if a.startswith(prefix):
-                return a[len(prefix):]
+                return a[len(prefix) :]
     return getattr(node_class, "DEFAULT_NAME", node_class.__name__)
 
 
@@ -211,8 +230,11 @@ def run(node_class: type, args: Sequence[str] | None = None) -> int:
     try:
         node = node_class()
     except (ParameterError, StartupError) as exc:
-        print(f"[{_node_name(node_class, sys.argv if args is None else args)}] cannot start: {exc}",
-              file=sys.stderr, flush=True)
+        print(
+            f"[{_node_name(node_class, sys.argv if args is None else args)}] cannot start: {exc}",
+            file=sys.stderr,
+            flush=True,
+        )
         # Leave at once: tearing down a half-built node races the middleware's discovery
         # threads and crashed (SIGSEGV in destroy_when_not_in_use, about 1 start in 50
         # under load); a node that never started has nothing to flush or say goodbye to.

@@ -12,6 +12,7 @@ training material):
 The eye, the workspace axis and the rescaling are those the run's dataset was made with
 (``dataset.npz`` metadata and ``encoding.json``), so live input matches training input.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -30,24 +31,34 @@ def eye_of(meta: dict):
     says something else than a pinhole eye)."""
     from ..sim.camera import PinholeCamera
     from ..sim.tasks import WORKSPACE_CENTRE
+
     c = meta.get("camera")
     axis = tuple(meta.get("workspace_axis", WORKSPACE_CENTRE))
     if c is None:
         return PinholeCamera.eye(), axis, "the scene's eye (the dataset names no camera)"
     try:
-        cam = PinholeCamera(np.asarray(c["position"], float), np.asarray(c["rotation"], float),
-                            float(c["fovy_deg"]), int(c["width"]), int(c["height"]))
+        cam = PinholeCamera(
+            np.asarray(c["position"], float),
+            np.asarray(c["rotation"], float),
+            float(c["fovy_deg"]),
+            int(c["width"]),
+            int(c["height"]),
+        )
     except (KeyError, TypeError, ValueError) as exc:
-        raise StartupError(f"the run's dataset names a camera this node cannot use ({exc})") from None
+        raise StartupError(
+            f"the run's dataset names a camera this node cannot use ({exc})"
+        ) from None
     return cam, axis, "the dataset's eye"
 
 
-def retina_views(eye, axis, encoding, points: np.ndarray, actor: int,
-                 perspective: int) -> list[tuple[int, np.ndarray]]:
+def retina_views(
+    eye, axis, encoding, points: np.ndarray, actor: int, perspective: int
+) -> list[tuple[int, np.ndarray]]:
     """[(perspective, 40 retina values in [-1, 1])] of 20 world keypoints: four for the
     robot's own arm (turned about the workspace axis, then projected: thesis 5.1.1), one,
     where it stands, for the demonstrator's. ValueError for a point behind the eye."""
     from ..sim.camera import rotate_about_workspace
+
     if actor == Keypoints.ACTOR_SELF:
         views = [(p, rotate_about_workspace(points, p, axis)) for p in PERSPECTIVES]
     else:
@@ -59,8 +70,12 @@ class CameraNode(MnsNode):
     DEFAULT_NAME = "camera"
     PARAMS = (
         RUN_DIR,
-        Param("end_timeout", 3.0, "seconds to wait for a sequence's last keypoints after its END",
-              range=(0.01, 60.0)),
+        Param(
+            "end_timeout",
+            3.0,
+            "seconds to wait for a sequence's last keypoints after its END",
+            range=(0.01, 60.0),
+        ),
     )
 
     def __init__(self, name: str | None = None, **kwargs):
@@ -71,8 +86,10 @@ class CameraNode(MnsNode):
             meta = rd.dataset().meta
         self.eye, self.axis, which = eye_of(meta)
         if meta.get("source") == "synthetic":
-            self.get_logger().warning("the run was trained on a SYNTHETIC dataset: its retina is not "
-                                      "this scene's eye, so live input will not look like training input")
+            self.get_logger().warning(
+                "the run was trained on a SYNTHETIC dataset: its retina is not "
+                "this scene's eye, so live input will not look like training input"
+            )
         self.pub = self.create_publisher(Keypoints, "stsp/input", STREAM)
         self.stream = GatedStream(self, self, self.p.end_timeout, accepts=_acting)
         self.create_subscription(Keypoints, "arm/keypoints", self._on_keypoints, STREAM)
@@ -86,7 +103,9 @@ class CameraNode(MnsNode):
             return
         self.stream.input(stamp_ns(msg.header.stamp), (points, actor, int(msg.perspective)))
 
-    def retina(self, points: np.ndarray, actor: int, perspective: int) -> list[tuple[int, np.ndarray]]:
+    def retina(
+        self, points: np.ndarray, actor: int, perspective: int
+    ) -> list[tuple[int, np.ndarray]]:
         return retina_views(self.eye, self.axis, self.encoding, points, actor, perspective)
 
     # --- gate actions --------------------------------------------------------------------
@@ -97,7 +116,7 @@ class CameraNode(MnsNode):
         points, actor, perspective = payload
         try:
             views = self.retina(points, actor, perspective)
-        except ValueError as exc:          # a keypoint behind the eye
+        except ValueError as exc:  # a keypoint behind the eye
             self.drop("behind_eye", f"sequence {seq} step {step}: {exc}")
             return
         stamp = time_msg(t)
@@ -117,7 +136,9 @@ def _acting(event: GraspEvent, payload) -> bool:
     """Keypoints of the arm that performs the sequence (the demonstrator's only from
     where the event says it stands)."""
     _, actor, perspective = payload
-    return actor == event.actor and (actor == Keypoints.ACTOR_SELF or perspective == event.perspective)
+    return actor == event.actor and (
+        actor == Keypoints.ACTOR_SELF or perspective == event.perspective
+    )
 
 
 def main(args=None) -> int:

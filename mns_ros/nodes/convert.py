@@ -1,9 +1,10 @@
 """Messages to arrays and back, with every check a node needs before it trusts an input.
 A failed check raises :class:`BadMessage` with a short cause (the counter's name on
 /diagnostics) and a detail naming the field, what was expected and what came."""
+
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -26,15 +27,20 @@ def joint_positions(msg: JointState, names: Sequence[str]) -> np.ndarray:
     """The angles (radians) of ``names``, in that order, from a JointState. Extra joints
     (not ours) are ignored; every one of ours must be present and finite."""
     if len(msg.position) != len(msg.name):
-        raise BadMessage("wrong_length", f"JointState has {len(msg.name)} names but "
-                                         f"{len(msg.position)} positions")
+        raise BadMessage(
+            "wrong_length",
+            f"JointState has {len(msg.name)} names but {len(msg.position)} positions",
+        )
     index = {n: i for i, n in enumerate(msg.name)}
     missing = [n for n in names if n not in index]
     if missing:
         unknown = [n for n in msg.name if n not in set(names)]
         hint = f"; unknown names: {', '.join(unknown[:4])}" if unknown else ""
-        raise BadMessage("unknown_joint_names", f"JointState lacks joints {', '.join(missing[:4])}"
-                                                f"{' ...' if len(missing) > 4 else ''}{hint}")
+        raise BadMessage(
+            "unknown_joint_names",
+            f"JointState lacks joints {', '.join(missing[:4])}"
+            f"{' ...' if len(missing) > 4 else ''}{hint}",
+        )
     q = np.array([msg.position[index[n]] for n in names], dtype=np.float64)
     if not np.isfinite(q).all():
         bad = [names[i] for i in np.flatnonzero(~np.isfinite(q))]
@@ -46,7 +52,9 @@ def joint_positions(msg: JointState, names: Sequence[str]) -> np.ndarray:
 def keypoint_array(msg: Keypoints) -> np.ndarray:
     """The (20, 3) keypoint positions of a Keypoints message."""
     if len(msg.points) != Keypoints.N_POINTS:
-        raise BadMessage("wrong_length", f"Keypoints has {len(msg.points)} points, expected {Keypoints.N_POINTS}")
+        raise BadMessage(
+            "wrong_length", f"Keypoints has {len(msg.points)} points, expected {Keypoints.N_POINTS}"
+        )
     p = np.array([(pt.x, pt.y, pt.z) for pt in msg.points], dtype=np.float64)
     if not np.isfinite(p).all():
         raise BadMessage("nan", "Keypoints points hold NaN or infinite coordinates")
@@ -56,19 +64,26 @@ def keypoint_array(msg: Keypoints) -> np.ndarray:
 def retina_array(msg: Keypoints) -> np.ndarray:
     """The 40 retina values of a Keypoints message (each in [-1, 1])."""
     if len(msg.retina) != Keypoints.N_RETINA:
-        raise BadMessage("wrong_length", f"retina has {len(msg.retina)} values, expected {Keypoints.N_RETINA}")
+        raise BadMessage(
+            "wrong_length", f"retina has {len(msg.retina)} values, expected {Keypoints.N_RETINA}"
+        )
     r = np.asarray(msg.retina, dtype=np.float64)
     if not np.isfinite(r).all():
         raise BadMessage("nan", "retina holds NaN or infinite values")
     if np.abs(r).max() > 1.0 + 1e-6:
-        raise BadMessage("out_of_range", f"retina values must lie in [-1, 1], max |value| is {np.abs(r).max():.3g}")
+        raise BadMessage(
+            "out_of_range",
+            f"retina values must lie in [-1, 1], max |value| is {np.abs(r).max():.3g}",
+        )
     return r
 
 
 def keypoints_actor(msg: Keypoints) -> int:
     """The actor of a Keypoints message: 0 (SELF) or 1 (OTHER)."""
     if msg.actor > Keypoints.ACTOR_OTHER:
-        raise BadMessage("bad_actor", f"Keypoints actor {msg.actor}, expected 0 (SELF) or 1 (OTHER)")
+        raise BadMessage(
+            "bad_actor", f"Keypoints actor {msg.actor}, expected 0 (SELF) or 1 (OTHER)"
+        )
     return int(msg.actor)
 
 
@@ -78,17 +93,23 @@ def code_bits(msg: SparseCode, area: str, rows: int, cols: int) -> np.ndarray:
     if msg.area != area:
         raise BadMessage("wrong_area", f"SparseCode area '{msg.area}', expected '{area}'")
     if (msg.rows, msg.cols) != (rows, cols):
-        raise BadMessage("wrong_shape", f"SparseCode map {msg.rows}x{msg.cols}, expected {rows}x{cols}")
+        raise BadMessage(
+            "wrong_shape", f"SparseCode map {msg.rows}x{msg.cols}, expected {rows}x{cols}"
+        )
     active = np.asarray(msg.active, dtype=np.int64)
     n = rows * cols
     if len(active) != msg.k:
         raise BadMessage("wrong_length", f"SparseCode k = {msg.k} but {len(active)} active units")
     if len(active) and (active.max() >= n):
-        raise BadMessage("code_too_large", f"SparseCode unit {active.max()} is outside the {rows}x{cols} map")
+        raise BadMessage(
+            "code_too_large", f"SparseCode unit {active.max()} is outside the {rows}x{cols} map"
+        )
     if len(np.unique(active)) != len(active):
         raise BadMessage("repeated_units", "SparseCode lists a unit twice")
     if len(msg.activations) not in (0, n):
-        raise BadMessage("wrong_length", f"SparseCode has {len(msg.activations)} activations, expected 0 or {n}")
+        raise BadMessage(
+            "wrong_length", f"SparseCode has {len(msg.activations)} activations, expected 0 or {n}"
+        )
     bits = np.zeros(n, dtype=np.float64)
     bits[active] = 1.0
     return bits
@@ -101,12 +122,23 @@ def code_active(msg: SparseCode, area: str, rows: int, cols: int, k: int) -> np.
     if msg.k != k:
         raise BadMessage("wrong_k", f"SparseCode k = {msg.k}, the {area} map's codes have k = {k}")
     if msg.sequence_id == 0:
-        raise BadMessage("no_sequence", f"{area} code with sequence_id 0: it belongs to no grasp sequence")
+        raise BadMessage(
+            "no_sequence", f"{area} code with sequence_id 0: it belongs to no grasp sequence"
+        )
     return np.flatnonzero(bits)
 
 
-def make_code(area: str, rows: int, cols: int, active: np.ndarray, seq: int, step: int,
-              final: bool, stamp: Time, activations: np.ndarray | None = None) -> SparseCode:
+def make_code(
+    area: str,
+    rows: int,
+    cols: int,
+    active: np.ndarray,
+    seq: int,
+    step: int,
+    final: bool,
+    stamp: Time,
+    activations: np.ndarray | None = None,
+) -> SparseCode:
     msg = SparseCode(area=area, rows=rows, cols=cols, sequence_id=seq, step=step, final=final)
     idx = np.sort(np.asarray(active, dtype=np.uint16))
     msg.k = len(idx)
@@ -119,16 +151,18 @@ def make_code(area: str, rows: int, cols: int, active: np.ndarray, seq: int, ste
 
 
 # --- map pictures ------------------------------------------------------------------------
-def activity_image(values: np.ndarray, rows: int, cols: int, stamp: Time, frame: str,
-                   scale: int = 8) -> Image:
+def activity_image(
+    values: np.ndarray, rows: int, cols: int, stamp: Time, frame: str, scale: int = 8
+) -> Image:
     """A mono8 picture of a map's activity (brighter = more active), each unit drawn as a
     scale x scale block so rqt_image_view or Foxglove show it at a readable size."""
     v = np.asarray(values, dtype=np.float64).reshape(rows, cols)
     lo, hi = float(v.min()), float(v.max())
     grey = np.zeros_like(v) if hi - lo < 1e-12 else (v - lo) / (hi - lo)
     pixels = np.kron((grey * 255.0).round().astype(np.uint8), np.ones((scale, scale), np.uint8))
-    msg = Image(height=rows * scale, width=cols * scale, encoding="mono8", is_bigendian=0,
-                step=cols * scale)
+    msg = Image(
+        height=rows * scale, width=cols * scale, encoding="mono8", is_bigendian=0, step=cols * scale
+    )
     msg.data = pixels.tobytes()
     msg.header.stamp = stamp
     msg.header.frame_id = frame

@@ -16,11 +16,13 @@ the final code does not depend on delivery order.
 Actions, in order: ``Reset(seq)`` (context reset), ``Step(seq, step, stamp_ns, payload)``,
 ``Final(seq, steps, complete, payloads, retracted)``.
 """
+
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -40,12 +42,12 @@ class Step:
 @dataclass(frozen=True)
 class Final:
     seq: int
-    steps: int             # inputs within [t0, t1]
-    complete: bool         # all END.steps inputs arrived
-    payloads: tuple = ()   # those inputs, in stamp order
-    retracted: int = 0     # steps processed live that lay after t1
+    steps: int  # inputs within [t0, t1]
+    complete: bool  # all END.steps inputs arrived
+    payloads: tuple = ()  # those inputs, in stamp order
+    retracted: int = 0  # steps processed live that lay after t1
     info: Any = None
-    expected: int | None = field(default=None, compare=False)   # END.steps (None: no END came)
+    expected: int | None = field(default=None, compare=False)  # END.steps (None: no END came)
 
 
 class GateError(ValueError):
@@ -61,7 +63,7 @@ class _Window:
     seq: int
     t0: int
     info: Any
-    accepted: list = field(default_factory=list)   # (stamp_ns, payload), stamp order
+    accepted: list = field(default_factory=list)  # (stamp_ns, payload), stamp order
     t1: int | None = None
     expected: int | None = None
     reset_sent: bool = False
@@ -82,6 +84,7 @@ class SequenceGate:
     """Windows come from the event topic (START, END in order); inputs from one stream
     topic (in stamp order). Several windows may be pending when events run ahead of the
     stream; they are finalised in order as the stream passes their ends."""
+
     buffer: int = 512
     accepts: Callable[[Any, Any], bool] = field(default=lambda info, payload: True)
     _recent: deque = field(init=False)
@@ -126,12 +129,16 @@ class SequenceGate:
         w = next((w for w in self._windows if w.seq == seq), None)
         if w is None:
             if seq in self._known:
-                raise GateError("repeated_end", f"END of sequence {seq}, which was already finalised")
+                raise GateError(
+                    "repeated_end", f"END of sequence {seq}, which was already finalised"
+                )
             raise GateError("end_without_start", f"END of sequence {seq}, which never started")
         if w.t1 is not None and w is not self._windows[-1]:
             raise GateError("repeated_end", f"END of sequence {seq} after a later START")
         if stamp_ns < w.t0:
-            raise GateError("end_before_start", f"END of sequence {seq} is stamped before its START")
+            raise GateError(
+                "end_before_start", f"END of sequence {seq} is stamped before its START"
+            )
         w.t1, w.expected = stamp_ns, steps
         return self._settle()
 
@@ -188,6 +195,15 @@ class SequenceGate:
         within = w.within()
         complete = w.expected is not None and len(within) >= w.expected
         out = [] if w.reset_sent else [Reset(w.seq, w.info)]
-        out.append(Final(w.seq, len(within), complete, tuple(p for _, p in within),
-                         len(w.accepted) - len(within), w.info, w.expected))
+        out.append(
+            Final(
+                w.seq,
+                len(within),
+                complete,
+                tuple(p for _, p in within),
+                len(w.accepted) - len(within),
+                w.info,
+                w.expected,
+            )
+        )
         return out

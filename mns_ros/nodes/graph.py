@@ -1,19 +1,20 @@
 """The node graph as data: which executables run under which names with which fixed
 parameters. ``mns up``, the launch file and the tests all start the graph from this list,
 so they cannot drift apart."""
+
 from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
 
 
 @dataclass(frozen=True)
 class NodeSpec:
-    executable: str                  # console script = module mns_ros.nodes.<executable>
-    name: str                        # node name (and process name in `mns up`)
-    params: Mapping[str, object] = field(default_factory=dict)   # fixed by the graph
+    executable: str  # console script = module mns_ros.nodes.<executable>
+    name: str  # node name (and process name in `mns up`)
+    params: Mapping[str, object] = field(default_factory=dict)  # fixed by the graph
 
     @property
     def module(self) -> str:
@@ -39,12 +40,13 @@ def share_path(*parts: str) -> str:
     """A file of the package: from the source checkout when running from one, else from
     the installed share/mns_ros (the ament index on a ROS install, else this prefix)."""
     here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    if os.path.exists(os.path.join(here, "package.xml")):      # a source checkout (or editable install)
+    if os.path.exists(os.path.join(here, "package.xml")):  # a source checkout (or editable install)
         return os.path.join(here, *parts)
     try:
         from ament_index_python.packages import get_package_share_directory
+
         return os.path.join(get_package_share_directory("mns_ros"), *parts)
-    except Exception:  # noqa: BLE001 - no ament index entry: this interpreter's prefix
+    except Exception:
         return os.path.join(sys.prefix, "share", "mns_ros", *parts)
 
 
@@ -53,7 +55,9 @@ def default_params_file() -> str:
     return share_path("config", "mns.yaml")
 
 
-def ros_args(spec: NodeSpec, params_file: str | None, overrides: Mapping[str, object] = {}) -> list[str]:
+def ros_args(
+    spec: NodeSpec, params_file: str | None, overrides: Mapping[str, object] = {}
+) -> list[str]:
     """The ``--ros-args`` of one node: its name, the params file, then fixed and given values."""
     args = ["--ros-args", "-r", f"__node:={spec.name}"]
     if params_file:
@@ -63,7 +67,9 @@ def ros_args(spec: NodeSpec, params_file: str | None, overrides: Mapping[str, ob
     return args
 
 
-def command(spec: NodeSpec, params_file: str | None, overrides: Mapping[str, object] = {}) -> list[str]:
+def command(
+    spec: NodeSpec, params_file: str | None, overrides: Mapping[str, object] = {}
+) -> list[str]:
     """argv that runs one node with this interpreter (``python -m``, so no PATH is needed)."""
     return [sys.executable, "-m", spec.module, *ros_args(spec, params_file, overrides)]
 

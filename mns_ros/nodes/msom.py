@@ -13,6 +13,7 @@ The final code is computed afresh from exactly the inputs stamped within the seq
 :class:`~mns_ros.pipeline.inference.AreaCoder` the offline pipeline uses, so it does not
 depend on how the topics interleaved on the way here.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -20,9 +21,16 @@ from mns_msgs.msg import GraspEvent, Keypoints, SparseCode
 from sensor_msgs.msg import Image, JointState
 
 from ..ros.qos import EVENTS, IMAGES, STREAM
-from ._common import GatedStream, RUN_DIR, activity_params, loading, run_dir, time_msg
+from ._common import RUN_DIR, GatedStream, activity_params, loading, run_dir, time_msg
 from .base import MnsNode, Param, run
-from .convert import activity_image, joint_positions, keypoints_actor, make_code, retina_array, stamp_ns
+from .convert import (
+    activity_image,
+    joint_positions,
+    keypoints_actor,
+    make_code,
+    retina_array,
+    stamp_ns,
+)
 
 AREAS = ("F5", "STSp")
 
@@ -30,12 +38,20 @@ AREAS = ("F5", "STSp")
 class MsomNode(MnsNode):
     DEFAULT_NAME = "msom"
     PARAMS = (
-        Param("area", "F5", "which map: F5 (motor, from joint_states) or STSp (visual, from stsp/input)",
-              choices=AREAS),
+        Param(
+            "area",
+            "F5",
+            "which map: F5 (motor, from joint_states) or STSp (visual, from stsp/input)",
+            choices=AREAS,
+        ),
         RUN_DIR,
         *activity_params("the map's activity exp(-d)", "<area>/activity"),
-        Param("end_timeout", 3.0, "seconds to wait for a sequence's last inputs after its END",
-              range=(0.01, 60.0)),
+        Param(
+            "end_timeout",
+            3.0,
+            "seconds to wait for a sequence's last inputs after its END",
+            range=(0.01, 60.0),
+        ),
     )
 
     def __init__(self, name: str | None = None, **kwargs):
@@ -46,23 +62,29 @@ class MsomNode(MnsNode):
         with loading():
             which = 0 if f5 else 1
             self.live = rd.coders()[which]
-            self.final = rd.coders()[which]       # its own state: finals never disturb live steps
+            self.final = rd.coders()[which]  # its own state: finals never disturb live steps
             self.encoding = rd.encoding()
         self.rows, self.cols = self.live.msom.rows, self.live.msom.cols
-        self.final.encode(np.zeros((2, self.final.msom.dim)))   # compile / load the kernels now
+        self.final.encode(np.zeros((2, self.final.msom.dim)))  # compile / load the kernels now
         prefix = "f5" if f5 else "stsp"
         self.pub_code = self.create_publisher(SparseCode, f"{prefix}/code", STREAM)
-        self.pub_image = self.create_publisher(Image, f"{prefix}/activity", IMAGES) if self.p.activity_image else None
+        self.pub_image = (
+            self.create_publisher(Image, f"{prefix}/activity", IMAGES)
+            if self.p.activity_image
+            else None
+        )
         if f5:
-            self.stream = GatedStream(self, self, self.p.end_timeout,
-                                      want=lambda ev: ev.actor == GraspEvent.ACTOR_SELF)
+            self.stream = GatedStream(
+                self, self, self.p.end_timeout, want=lambda ev: ev.actor == GraspEvent.ACTOR_SELF
+            )
             self.create_subscription(JointState, "joint_states", self._on_joints, STREAM)
         else:
             self.stream = GatedStream(self, self, self.p.end_timeout, accepts=_same_view)
             self.create_subscription(Keypoints, "stsp/input", self._on_retina, STREAM)
         self.create_subscription(GraspEvent, "mns/grasp_event", self.stream.event, EVENTS)
-        self.get_logger().info(f"{self.area} MSOM {self.rows}x{self.cols}, k = {self.live.k}, "
-                               f"from {rd.path}")
+        self.get_logger().info(
+            f"{self.area} MSOM {self.rows}x{self.cols}, k = {self.live.k}, from {rd.path}"
+        )
 
     # --- inputs --------------------------------------------------------------------------
     def _on_joints(self, msg: JointState) -> None:
@@ -92,20 +114,36 @@ class MsomNode(MnsNode):
 
     def on_final(self, final) -> None:
         if not final.payloads:
-            self.drop("empty_sequence", f"sequence {final.seq} ended with no {self.area} input within it")
+            self.drop(
+                "empty_sequence", f"sequence {final.seq} ended with no {self.area} input within it"
+            )
             return
         active = self.final.encode(np.array([p[3] for p in final.payloads]))
         # stamped with the last input of the sequence (the END's step)
-        self._publish(active, self.final.distances, final.seq, final.steps - 1, True, final.payloads[-1][0])
+        self._publish(
+            active, self.final.distances, final.seq, final.steps - 1, True, final.payloads[-1][0]
+        )
 
     def _publish(self, active, d, seq, step, final, t) -> None:
         stamp = time_msg(t)
-        y = np.exp(-d)                        # eq. 3.29: y_i = exp(-d_i)
-        self.pub_code.publish(make_code(self.area, self.rows, self.cols, active, seq, step, final, stamp,
-                                        y if self.p.publish_activations else None))
+        y = np.exp(-d)  # eq. 3.29: y_i = exp(-d_i)
+        self.pub_code.publish(
+            make_code(
+                self.area,
+                self.rows,
+                self.cols,
+                active,
+                seq,
+                step,
+                final,
+                stamp,
+                y if self.p.publish_activations else None,
+            )
+        )
         if self.pub_image is not None:
-            self.pub_image.publish(activity_image(y, self.rows, self.cols, stamp, self.area,
-                                                  self.p.image_scale))
+            self.pub_image.publish(
+                activity_image(y, self.rows, self.cols, stamp, self.area, self.p.image_scale)
+            )
 
 
 def _same_view(event: GraspEvent, payload) -> bool:

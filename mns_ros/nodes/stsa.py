@@ -12,6 +12,7 @@ The recognition names the perspective of the seen sequence, from its GraspEvent 
 codes of a sequence whose START has not come within ``event_wait`` seconds are dropped
 (cause ``no_sequence``).
 """
+
 from __future__ import annotations
 
 import time
@@ -26,7 +27,7 @@ from ._common import RUN_DIR, activity_params, check_event, loading, run_dir
 from .base import MnsNode, Param, run
 from .convert import activity_image, code_active, make_code
 
-KEEP = 512          # unpaired codes and known sequences kept (oldest go first)
+KEEP = 512  # unpaired codes and known sequences kept (oldest go first)
 SOURCES = ("mirror", "stsa", "both")
 
 
@@ -34,10 +35,19 @@ class StsaNode(MnsNode):
     DEFAULT_NAME = "stsa"
     PARAMS = (
         RUN_DIR,
-        Param("recognize_from", "both", "which codes mns/recognition reads: mirror, stsa or both",
-              choices=SOURCES),
+        Param(
+            "recognize_from",
+            "both",
+            "which codes mns/recognition reads: mirror, stsa or both",
+            choices=SOURCES,
+        ),
         *activity_params("STSa's activity a", "stsa/activity"),
-        Param("event_wait", 2.0, "seconds a code may wait for its sequence's START", range=(0.01, 60.0)),
+        Param(
+            "event_wait",
+            2.0,
+            "seconds a code may wait for its sequence's START",
+            range=(0.01, 60.0),
+        ),
     )
 
     def __init__(self, name: str | None = None, **kwargs):
@@ -50,20 +60,24 @@ class StsaNode(MnsNode):
         self.stsp_shape = (m.stsp.msom.rows, m.stsp.msom.cols, m.stsp.k)
         self.shape = (m.stsa_map.rows, m.stsa_map.cols)
         self.uses_motor = m.stsa_uses_motor
-        m.stsa(np.arange(m.stsp.k), np.arange(m.f5.k) if self.uses_motor else None)   # warm up
-        self.views: OrderedDict[int, int] = OrderedDict()         # sequence -> perspective
+        m.stsa(np.arange(m.stsp.k), np.arange(m.f5.k) if self.uses_motor else None)  # warm up
+        self.views: OrderedDict[int, int] = OrderedDict()  # sequence -> perspective
         self.stsp_codes: OrderedDict[tuple, tuple] = OrderedDict()
         self.mirror_codes: OrderedDict[tuple, tuple] = OrderedDict()
-        self.pending: OrderedDict[int, list] = OrderedDict()       # sequence -> [(since, job)]
+        self.pending: OrderedDict[int, list] = OrderedDict()  # sequence -> [(since, job)]
         self.pub_code = self.create_publisher(SparseCode, "stsa/code", STREAM)
-        self.pub_image = self.create_publisher(Image, "stsa/activity", IMAGES) if self.p.activity_image else None
+        self.pub_image = (
+            self.create_publisher(Image, "stsa/activity", IMAGES) if self.p.activity_image else None
+        )
         self.pub_recognition = self.create_publisher(Recognition, "mns/recognition", EVENTS)
         self.create_subscription(SparseCode, "stsp/code", self._on_stsp, STREAM)
         self.create_subscription(SparseCode, "f5/mirror", self._on_mirror, STREAM)
         self.create_subscription(GraspEvent, "mns/grasp_event", self._on_event, EVENTS)
         self.create_timer(0.2, self._evict)
-        self.get_logger().info(f"STSa {self.shape[0]}x{self.shape[1]} (input: STSp"
-                               f"{' + F5 mirror' if self.uses_motor else ' only'}), from {rd.path}")
+        self.get_logger().info(
+            f"STSa {self.shape[0]}x{self.shape[1]} (input: STSp"
+            f"{' + F5 mirror' if self.uses_motor else ' only'}), from {rd.path}"
+        )
 
     # --- inputs --------------------------------------------------------------------------
     def _on_event(self, msg: GraspEvent) -> None:
@@ -97,7 +111,9 @@ class StsaNode(MnsNode):
         if active is None:
             return
         if self.p.recognize_from in ("mirror", "both"):
-            self._when_known(msg.sequence_id, lambda view: self._recognise_mirror(active, msg, view))
+            self._when_known(
+                msg.sequence_id, lambda view: self._recognise_mirror(active, msg, view)
+            )
         if not self.uses_motor:
             return
         key = (msg.sequence_id, msg.step, msg.final)
@@ -106,7 +122,9 @@ class StsaNode(MnsNode):
             self.mirror_codes[key] = (active, msg)
             _trim(self.mirror_codes)
         else:
-            self._when_known(msg.sequence_id, lambda view: self._stsa(stsp[0], active, stsp[1], view))
+            self._when_known(
+                msg.sequence_id, lambda view: self._stsa(stsp[0], active, stsp[1], view)
+            )
 
     def _when_known(self, seq: int, job) -> None:
         view = self.views.get(int(seq))
@@ -121,8 +139,11 @@ class StsaNode(MnsNode):
         for seq in [s for s, jobs in self.pending.items() if now - jobs[0][0] >= self.p.event_wait]:
             n = len(self.pending.pop(seq))
             for _ in range(n):
-                self.drop("no_sequence", f"codes of sequence {seq}, which never started "
-                                         f"(no GraspEvent START within {self.p.event_wait:g} s)")
+                self.drop(
+                    "no_sequence",
+                    f"codes of sequence {seq}, which never started "
+                    f"(no GraspEvent START within {self.p.event_wait:g} s)",
+                )
 
     # --- outputs -------------------------------------------------------------------------
     def _recognise_mirror(self, active, msg: SparseCode, view: int) -> None:
@@ -132,18 +153,39 @@ class StsaNode(MnsNode):
     def _stsa(self, stsp_active, mirror_active, msg: SparseCode, view: int) -> None:
         a, code = self.mind.stsa(stsp_active, mirror_active)
         rows, cols = self.shape
-        self.pub_code.publish(make_code("STSa", rows, cols, code, msg.sequence_id, msg.step, msg.final,
-                                        msg.header.stamp, a if self.p.publish_activations else None))
+        self.pub_code.publish(
+            make_code(
+                "STSa",
+                rows,
+                cols,
+                code,
+                msg.sequence_id,
+                msg.step,
+                msg.final,
+                msg.header.stamp,
+                a if self.p.publish_activations else None,
+            )
+        )
         if self.pub_image is not None:
-            self.pub_image.publish(activity_image(a, rows, cols, msg.header.stamp, "STSa", self.p.image_scale))
+            self.pub_image.publish(
+                activity_image(a, rows, cols, msg.header.stamp, "STSa", self.p.image_scale)
+            )
         self.count("stsa_codes")
         if self.p.recognize_from in ("stsa", "both"):
             grasp, scores = self.mind.readout.from_stsa(code)
             self._publish_recognition(Recognition.SOURCE_STSA, grasp, scores, msg, view)
 
-    def _publish_recognition(self, source: str, grasp: int, scores, msg: SparseCode, view: int) -> None:
-        r = Recognition(sequence_id=msg.sequence_id, step=msg.step, final=msg.final, perspective=view,
-                        source=source, grasp=int(grasp))
+    def _publish_recognition(
+        self, source: str, grasp: int, scores, msg: SparseCode, view: int
+    ) -> None:
+        r = Recognition(
+            sequence_id=msg.sequence_id,
+            step=msg.step,
+            final=msg.final,
+            perspective=view,
+            source=source,
+            grasp=int(grasp),
+        )
         r.scores = np.asarray(scores, dtype=np.float32).tolist()
         r.header.stamp = msg.header.stamp
         r.header.frame_id = source

@@ -26,6 +26,7 @@ Measures (thesis 5.2, 5.3):
   grasp type against views of different grasp types - also for the STSp codes (the
   view-dependent input) and the mirror codes, as baselines.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -45,12 +46,17 @@ def stats(values) -> dict[str, float]:
 
 def assoc_stats(ev: dict[str, np.ndarray]) -> dict:
     """BAL.evaluate output (per-net arrays) -> {"F": {"mse": {mean, std}, ...}, "B": ...}."""
-    return {d: {m: stats(ev[f"{m}_{d}"]) for m in ("mse", "pat_succ", "bit_succ")} for d in ("F", "B")}
+    return {
+        d: {m: stats(ev[f"{m}_{d}"]) for m in ("mse", "pat_succ", "bit_succ")} for d in ("F", "B")
+    }
 
 
 def assoc_values(ev: dict[str, np.ndarray], net: int = 0) -> dict:
     """One net's measures: {"F": {"mse", "pat_succ", "bit_succ"}, "B": ...}."""
-    return {d: {m: float(ev[f"{m}_{d}"][net]) for m in ("mse", "pat_succ", "bit_succ")} for d in ("F", "B")}
+    return {
+        d: {m: float(ev[f"{m}_{d}"][net]) for m in ("mse", "pat_succ", "bit_succ")}
+        for d in ("F", "B")
+    }
 
 
 class Codes:
@@ -62,8 +68,10 @@ class Codes:
         self.mind = mind
         self.grasp = ds.grasp.astype(np.int64)
         self.motor = mind.f5.encode_all(ds.motor)
-        self.stsp = np.array([[mind.stsp.encode(v[p]) for p in range(len(PERSPECTIVES))]
-                              for v in ds.visual], dtype=np.int64).reshape(n, len(PERSPECTIVES), -1)
+        self.stsp = np.array(
+            [[mind.stsp.encode(v[p]) for p in range(len(PERSPECTIVES))] for v in ds.visual],
+            dtype=np.int64,
+        ).reshape(n, len(PERSPECTIVES), -1)
         self.x_B = np.empty((n, len(PERSPECTIVES), mind.f5.n_units))
         self.mirror = np.empty((n, len(PERSPECTIVES), mind.f5.k), dtype=np.int64)
         self.stsa = np.empty((n, len(PERSPECTIVES), mind.k_stsa), dtype=np.int64)
@@ -75,7 +83,9 @@ class Codes:
                 self.stsa_winner[i, p] = int(np.argmax(a))
 
     def motor_bits(self, rows) -> np.ndarray:
-        return np.array([bits(c, self.mind.f5.n_units) for c in self.motor[rows]]).reshape(len(rows), -1)
+        return np.array([bits(c, self.mind.f5.n_units) for c in self.motor[rows]]).reshape(
+            len(rows), -1
+        )
 
     def stsp_bits(self, rows, p: int | None = None) -> np.ndarray:
         codes = self.stsp[rows] if p is None else self.stsp[rows, p]
@@ -106,10 +116,12 @@ def _overlaps(codes: np.ndarray, grasp: np.ndarray, n_units: int, k: int) -> dic
     same_p = p[:, None] == p[None, :]
     same_i = inst[:, None] == inst[None, :]
     out = {}
-    for name, mask in (("same_grasp_other_perspective", same_g & ~same_p),
-                       ("same_grasp_same_perspective", same_g & same_p & ~same_i),
-                       ("same_instance_other_perspective", same_i & ~same_p),
-                       ("other_grasp", ~same_g)):
+    for name, mask in (
+        ("same_grasp_other_perspective", same_g & ~same_p),
+        ("same_grasp_same_perspective", same_g & same_p & ~same_i),
+        ("same_instance_other_perspective", same_i & ~same_p),
+        ("other_grasp", ~same_g),
+    ):
         out[name] = float(O[mask].mean()) if mask.any() else float("nan")
     og = out["other_grasp"]
     out["contrast"] = float(out["same_grasp_other_perspective"] / og) if og > 0 else float("inf")
@@ -154,7 +166,10 @@ def mirror_measures(c: Codes, rows: np.ndarray) -> dict:
     for p, deg in enumerate(PERSPECTIVES):
         m = association_measures(c.x_B[rows, p], X)
         match = np.all(c.mirror[rows, p] == c.motor[rows], axis=1)
-        ov = np.array([np.intersect1d(a, b).size for a, b in zip(c.mirror[rows, p], c.motor[rows])]) / mind.f5.k
+        ov = (
+            np.array([np.intersect1d(a, b).size for a, b in zip(c.mirror[rows, p], c.motor[rows])])
+            / mind.f5.k
+        )
         rec = np.array([mind.readout.from_mirror(a)[0] for a in c.mirror[rows, p]])
         conf = np.zeros_like(conf_all)
         np.add.at(conf, (c.grasp[rows], rec), 1)
@@ -165,16 +180,25 @@ def mirror_measures(c: Codes, rows: np.ndarray) -> dict:
         acc["match"].append(match)
         acc["overlap"].append(ov)
         acc["rec"].append(rec == c.grasp[rows])
-        out[str(deg)] = {"pat_succ": float(m["pat_succ"]), "bit_succ": float(m["bit_succ"]),
-                         "mse": float(m["mse"]), "code_match": float(match.mean()),
-                         "overlap": float(ov.mean()), "recognition": float((rec == c.grasp[rows]).mean()),
-                         "n": int(len(rows)), "confusion": conf.tolist()}
-    out["all"] = {"pat_succ": float(np.concatenate(acc["pat"]).mean()),
-                  "bit_succ": float(np.concatenate(acc["bit"]).mean()),
-                  "code_match": float(np.concatenate(acc["match"]).mean()),
-                  "overlap": float(np.concatenate(acc["overlap"]).mean()),
-                  "recognition": float(np.concatenate(acc["rec"]).mean()),
-                  "n": int(len(rows) * len(PERSPECTIVES)), "confusion": conf_all.tolist()}
+        out[str(deg)] = {
+            "pat_succ": float(m["pat_succ"]),
+            "bit_succ": float(m["bit_succ"]),
+            "mse": float(m["mse"]),
+            "code_match": float(match.mean()),
+            "overlap": float(ov.mean()),
+            "recognition": float((rec == c.grasp[rows]).mean()),
+            "n": int(len(rows)),
+            "confusion": conf.tolist(),
+        }
+    out["all"] = {
+        "pat_succ": float(np.concatenate(acc["pat"]).mean()),
+        "bit_succ": float(np.concatenate(acc["bit"]).mean()),
+        "code_match": float(np.concatenate(acc["match"]).mean()),
+        "overlap": float(np.concatenate(acc["overlap"]).mean()),
+        "recognition": float(np.concatenate(acc["rec"]).mean()),
+        "n": int(len(rows) * len(PERSPECTIVES)),
+        "confusion": conf_all.tolist(),
+    }
     return out
 
 
@@ -184,42 +208,73 @@ def stsa_measures(c: Codes, rows: np.ndarray) -> dict:
         return {}
     g = c.grasp[rows]
     grasp_rec = np.array([[mind.readout.from_stsa(a)[0] for a in inst] for inst in c.stsa[rows]])
-    persp_rec = np.array([[mind.readout.perspective_from_stsa(a)[0] for a in inst] for inst in c.stsa[rows]])
+    persp_rec = np.array(
+        [[mind.readout.perspective_from_stsa(a)[0] for a in inst] for inst in c.stsa[rows]]
+    )
     inv = perspective_invariance(c.stsa_winner[rows])
     return {
         "grasp_accuracy": float((grasp_rec == g[:, None]).mean()),
-        "grasp_accuracy_by_perspective": {str(d): float((grasp_rec[:, p] == g).mean())
-                                          for p, d in enumerate(PERSPECTIVES)},
+        "grasp_accuracy_by_perspective": {
+            str(d): float((grasp_rec[:, p] == g).mean()) for p, d in enumerate(PERSPECTIVES)
+        },
         "perspective_accuracy": float((persp_rec == np.arange(len(PERSPECTIVES))[None, :]).mean()),
         "perspective_chance": 1.0 / len(PERSPECTIVES),
         "winner_all_views_same": inv["all_same"],
         "winner_view_pairs_same": inv["pairwise"],
         "distinct_winners": int(np.unique(c.stsa_winner[rows]).size),
-        "overlap": {k: _json_float(v) for k, v in _overlaps(c.stsa[rows], g, mind.stsa_map.n_units, mind.k_stsa).items()},
-        "overlap_stsp": {k: _json_float(v) for k, v in _overlaps(c.stsp[rows], g, mind.stsp.n_units, mind.stsp.k).items()},
-        "overlap_mirror": {k: _json_float(v) for k, v in _overlaps(c.mirror[rows], g, mind.f5.n_units, mind.f5.k).items()},
+        "overlap": {
+            k: _json_float(v)
+            for k, v in _overlaps(c.stsa[rows], g, mind.stsa_map.n_units, mind.k_stsa).items()
+        },
+        "overlap_stsp": {
+            k: _json_float(v)
+            for k, v in _overlaps(c.stsp[rows], g, mind.stsp.n_units, mind.stsp.k).items()
+        },
+        "overlap_mirror": {
+            k: _json_float(v)
+            for k, v in _overlaps(c.mirror[rows], g, mind.f5.n_units, mind.f5.k).items()
+        },
     }
 
 
-def evaluate_mind(mind: Mind, ds, train: np.ndarray, test: np.ndarray, codes: Codes | None = None) -> dict:
+def evaluate_mind(
+    mind: Mind, ds, train: np.ndarray, test: np.ndarray, codes: Codes | None = None
+) -> dict:
     """Every measure the shipped models determine (see the module docstring)."""
     c = codes if codes is not None else Codes(mind, ds)
     out: dict = {"msom": {}, "codes": {}, "bal": {"live": {}}, "mirror": {}, "stsa": {}}
     splits = {"train": train, "heldout": test}
-    for area, coder, seqs in (("F5", mind.f5, lambda r: [ds.motor[i] for i in r]),
-                              ("STSp", mind.stsp, lambda r: [ds.visual[i][p] for i in r
-                                                             for p in range(len(PERSPECTIVES))])):
+    for area, coder, seqs in (
+        ("F5", mind.f5, lambda r: [ds.motor[i] for i in r]),
+        (
+            "STSp",
+            mind.stsp,
+            lambda r: [ds.visual[i][p] for i in r for p in range(len(PERSPECTIVES))],
+        ),
+    ):
         entry = coder.msom.measures(seqs(train))
-        entry.update({"rows": coder.msom.rows, "cols": coder.msom.cols, "k": coder.k, "response": coder.response})
+        entry.update(
+            {
+                "rows": coder.msom.rows,
+                "cols": coder.msom.cols,
+                "k": coder.k,
+                "response": coder.response,
+            }
+        )
         if len(test):
             entry["heldout"] = coder.msom.measures(seqs(test))
         out["msom"][area] = entry
     for name, rows in (("train", train), ("heldout", test), ("all", np.concatenate([train, test]))):
-        d = {"unique_motor_fraction": unique_fraction(c.motor[rows]),
-             "unique_visual_fraction": unique_fraction(c.stsp[rows]),
-             "motor_codes": int(len(rows)), "visual_codes": int(len(rows) * len(PERSPECTIVES))}
+        d = {
+            "unique_motor_fraction": unique_fraction(c.motor[rows]),
+            "unique_visual_fraction": unique_fraction(c.stsp[rows]),
+            "motor_codes": int(len(rows)),
+            "visual_codes": int(len(rows) * len(PERSPECTIVES)),
+        }
         if name != "all":
-            d["stsp_nn_recognition"] = stsp_nn_recognition(c, train, rows, leave_one_out=name == "train")
+            d["stsp_nn_recognition"] = stsp_nn_recognition(
+                c, train, rows, leave_one_out=name == "train"
+            )
         if name == "train":
             out["codes"].update(d)
         elif len(rows):
@@ -231,14 +286,21 @@ def evaluate_mind(mind: Mind, ds, train: np.ndarray, test: np.ndarray, codes: Co
         X2 = np.repeat(X, len(PERSPECTIVES), axis=0)
         out["bal"]["live"][name] = {
             "phase1_pairs": assoc_values(mind.pf.evaluate(X, c.stsp_bits(rows, 0))),
-            "phase2_pairs": assoc_values(mind.pf.evaluate(X2, c.stsp_bits(rows)))}
+            "phase2_pairs": assoc_values(mind.pf.evaluate(X2, c.stsp_bits(rows))),
+        }
         out["mirror"][name] = mirror_measures(c, rows)
         out["stsa"][name] = stsa_measures(c, rows)
-    out["mirror"]["binarisation"] = f"k-WTA of x^B, k = {mind.f5.k} (pat_succ/bit_succ: x^B against the motor code by the correct half of [0, 1])"
-    out["mirror"]["readout"] = "grasp type of the training motor code sharing the most active units with the mirror code"
+    out["mirror"]["binarisation"] = (
+        f"k-WTA of x^B, k = {mind.f5.k} (pat_succ/bit_succ: x^B against the motor code by the correct half of [0, 1])"
+    )
+    out["mirror"]["readout"] = (
+        "grasp type of the training motor code sharing the most active units with the mirror code"
+    )
     out["stsa"]["motor_input"] = mind.stsa_motor if mind.stsa_uses_motor else "none"
     out["stsa"]["motor_weight"] = mind.stsa_motor_weight
-    out["stsa"]["readout"] = "argmax of the summed training grasp histograms of the active STSa units"
+    out["stsa"]["readout"] = (
+        "argmax of the summed training grasp histograms of the active STSa units"
+    )
     return out
 
 

@@ -24,6 +24,7 @@ patSucc = 1 in both directions (``success_rate``; GeneRec: F only) and, for nets
 there, the median first epoch of success (``epochs_median``). In the encoder task a net
 stops at success (the thesis's stopping criterion); the others train all epochs.
 """
+
 from __future__ import annotations
 
 import json
@@ -37,7 +38,6 @@ import numpy as np
 from ..models.bal import BAL
 from ..models.generec import GeneRec
 from ..models.kwta import kwta
-
 from .thesis import ALGOS, DEFAULTS, DIRECTIONS, KEYS, SWEEP_LRS, TASKS, THESIS
 
 
@@ -60,14 +60,16 @@ def encoder_patterns() -> tuple[np.ndarray, np.ndarray]:
     return x, x.copy()
 
 
-def sparse_patterns(rng: np.random.Generator, n_pairs: int = 100, dim: int = 144,
-                    k: int = 12) -> tuple[np.ndarray, np.ndarray]:
+def sparse_patterns(
+    rng: np.random.Generator, n_pairs: int = 100, dim: int = 144, k: int = 12
+) -> tuple[np.ndarray, np.ndarray]:
     """Two sets of ``n_pairs`` distinct random k-of-dim codes, paired one to one."""
     return _unique_codes(rng, n_pairs, dim, k), _unique_codes(rng, n_pairs, dim, k)
 
 
-def complex_patterns(rng: np.random.Generator, n_targets: int = 3, per_target: int = 4,
-                     side: int = 4, k: int = 3) -> tuple[np.ndarray, np.ndarray]:
+def complex_patterns(
+    rng: np.random.Generator, n_targets: int = 3, per_target: int = 4, side: int = 4, k: int = 3
+) -> tuple[np.ndarray, np.ndarray]:
     """``n_targets`` distinct k-of-side^2 targets y, each paired with ``per_target``
     distinct patterns x that share one active unit (chosen at random per target) and
     draw their other k-1 units at random; all x distinct. Returns X, Y row-aligned."""
@@ -93,7 +95,7 @@ def complex_patterns(rng: np.random.Generator, n_targets: int = 3, per_target: i
 
 
 def task_patterns(task: str, seed: int, complex_targets: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    rng = np.random.default_rng([seed, 1])            # data drawn apart from the weights
+    rng = np.random.default_rng([seed, 1])  # data drawn apart from the weights
     if task == "encoder":
         return encoder_patterns()
     if task == "sparse":
@@ -115,14 +117,16 @@ def encoder_separable_share(bal: BAL) -> float | None:
     if (bal.n_x, bal.n_h, bal.n_y) != (4, 2, 4):
         return None
     c = bal.W_IH[:, :4, :] + bal.W_IH[:, 4:, :] + bal.W_OH[:, :4, :] + bal.W_OH[:, 4:, :]
-    h = 1.0 / (1.0 + np.exp(-c / 2.0))                 # (nets, 4 patterns, 2)
+    h = 1.0 / (1.0 + np.exp(-c / 2.0))  # (nets, 4 patterns, 2)
     inside = np.zeros(len(h), dtype=bool)
     for i in range(4):
         a, b, d = (h[:, j] for j in range(4) if j != i)
         p = h[:, i]
 
         def cross(u, v, w):
-            return (u[:, 0] - w[:, 0]) * (v[:, 1] - w[:, 1]) - (v[:, 0] - w[:, 0]) * (u[:, 1] - w[:, 1])
+            return (u[:, 0] - w[:, 0]) * (v[:, 1] - w[:, 1]) - (v[:, 0] - w[:, 0]) * (
+                u[:, 1] - w[:, 1]
+            )
 
         s1, s2, s3 = cross(p, a, b), cross(p, b, d), cross(p, d, a)
         inside |= ((s1 >= 0) & (s2 >= 0) & (s3 >= 0)) | ((s1 <= 0) & (s2 <= 0) & (s3 <= 0))
@@ -133,7 +137,7 @@ def critical_lr(X: np.ndarray, Y: np.ndarray) -> float:
     """The learning rate above which BAL's pull of h^F and h^B together overshoots and
     grows: lambda_c = 2 / (s' (|x|^2 + |y|^2 + 2)) with s' = 1/4, averaged over the pairs
     (docs/NEURAL_CORE.md): 2.0 for the encoder, 1.0 for the complex task, 0.31 sparse."""
-    n = float(np.mean((X ** 2).sum(1)) + np.mean((Y ** 2).sum(1)) + 2.0)
+    n = float(np.mean((X**2).sum(1)) + np.mean((Y**2).sum(1)) + 2.0)
     return 8.0 / n
 
 
@@ -154,15 +158,25 @@ def _filled(hist: np.ndarray) -> np.ndarray:
 @dataclass
 class Run:
     """A finished experiment: the result (JSON-ready) and the per-epoch mean curves."""
+
     result: dict[str, Any]
     curves: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def run_experiment(task: str, algo: str = "bal", nets: int | None = None, lr: float | None = None,
-                   epochs: int | None = None, hidden: int | None = None, seed: int = 0,
-                   lr_hidden: float | None = None, complex_targets: int = 3,
-                   measure_every: int | None = None, threads: int | None = None,
-                   progress: bool = True) -> Run:
+def run_experiment(
+    task: str,
+    algo: str = "bal",
+    nets: int | None = None,
+    lr: float | None = None,
+    epochs: int | None = None,
+    hidden: int | None = None,
+    seed: int = 0,
+    lr_hidden: float | None = None,
+    complex_targets: int = 3,
+    measure_every: int | None = None,
+    threads: int | None = None,
+    progress: bool = True,
+) -> Run:
     """Train ``nets`` nets on ``task`` and summarise them (see the module docstring)."""
     if task not in TASKS:
         raise ValueError(f"task: expected one of {', '.join(TASKS)}, got {task!r}")
@@ -179,14 +193,17 @@ def run_experiment(task: str, algo: str = "bal", nets: int | None = None, lr: fl
     stop = task == "encoder"
     every = measure_every if measure_every is not None else (1 if stop else max(1, epochs // 250))
     if algo == "bal":
-        model = BAL(X.shape[1], hidden, Y.shape[1], n_nets=nets, lam=lr, seed=seed, lam_hidden=lr_hidden)
+        model = BAL(
+            X.shape[1], hidden, Y.shape[1], n_nets=nets, lam=lr, seed=seed, lam_hidden=lr_hidden
+        )
         ceiling = encoder_separable_share(model) if task == "encoder" else None
     else:
         model = GeneRec(X.shape[1], hidden, Y.shape[1], n_nets=nets, lam=lr, seed=seed)
         ceiling = None
     t0 = time.perf_counter()
-    hist = model.train(X, Y, epochs, progress=progress, stop_at_success=stop, measure=every,
-                       threads=threads)
+    hist = model.train(
+        X, Y, epochs, progress=progress, stop_at_success=stop, measure=every, threads=threads
+    )
     seconds = time.perf_counter() - t0
     final = model.evaluate(X, Y, threads=threads)
     conv = hist["converged_epoch"]
@@ -196,8 +213,15 @@ def run_experiment(task: str, algo: str = "bal", nets: int | None = None, lr: fl
         ok = final["pat_succ_F"] == 1.0
     reached = conv[(conv > 0) & ok]
     result: dict[str, Any] = {
-        "task": task, "algo": algo, "nets": nets, "lr": lr, "lr_hidden": lr_hidden,
-        "epochs": epochs, "hidden": hidden, "seed": seed, "pairs": int(X.shape[0]),
+        "task": task,
+        "algo": algo,
+        "nets": nets,
+        "lr": lr,
+        "lr_hidden": lr_hidden,
+        "epochs": epochs,
+        "hidden": hidden,
+        "seed": seed,
+        "pairs": int(X.shape[0]),
         "shape": f"{X.shape[1]}-{hidden}-{Y.shape[1]}",
         "success_rate": float(ok.mean()),
         "epochs_median": float(np.median(reached)) if reached.size else None,
@@ -212,16 +236,25 @@ def run_experiment(task: str, algo: str = "bal", nets: int | None = None, lr: fl
         result["lambda_critical"] = round(critical_lr(X, Y), 4)
     result["thesis"] = THESIS.get((task, algo), {})
     result["seconds"] = round(seconds, 2)
-    measured = ~np.all(np.isnan(hist[f"mse_F"]), axis=1)
+    measured = ~np.all(np.isnan(hist["mse_F"]), axis=1)
     curves = {"epoch": hist["epoch"][measured]}
     for name in final:
         curves[name] = np.nanmean(_filled(hist[name])[measured], axis=1)
     return Run(result, curves)
 
 
-def lr_sweep(task: str, lrs=None, algos=("bal",), nets: int | None = None, epochs: int | None = None,
-             hidden: int | None = None, seed: int = 0, complex_targets: int = 3,
-             threads: int | None = None, progress: bool = True) -> dict[str, Any]:
+def lr_sweep(
+    task: str,
+    lrs=None,
+    algos=("bal",),
+    nets: int | None = None,
+    epochs: int | None = None,
+    hidden: int | None = None,
+    seed: int = 0,
+    complex_targets: int = 3,
+    threads: int | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
     """Performance as a function of the learning rate (thesis Figs. 5.3, 5.5, 5.8):
     ``{task, lrs, algos, runs: {algo: [result per lr]}}``."""
     if task not in TASKS:
@@ -233,9 +266,18 @@ def lr_sweep(task: str, lrs=None, algos=("bal",), nets: int | None = None, epoch
     for algo in algos:
         runs[algo] = []
         for lr in lrs:
-            run = run_experiment(task, algo, nets=nets, lr=float(lr), epochs=epochs, hidden=hidden,
-                                 seed=seed, complex_targets=complex_targets, threads=threads,
-                                 progress=progress)
+            run = run_experiment(
+                task,
+                algo,
+                nets=nets,
+                lr=float(lr),
+                epochs=epochs,
+                hidden=hidden,
+                seed=seed,
+                complex_targets=complex_targets,
+                threads=threads,
+                progress=progress,
+            )
             runs[algo].append(run.result)
     return {"task": task, "lrs": [float(v) for v in lrs], "algos": list(algos), "runs": runs}
 
@@ -243,8 +285,10 @@ def lr_sweep(task: str, lrs=None, algos=("bal",), nets: int | None = None, epoch
 # ---------------------------------------------------------------------- pictures
 def _pyplot():
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     return plt
 
 
@@ -262,8 +306,10 @@ def plot_curves(run: Run, path: str | os.PathLike) -> None:
         ax.set_title(label)
         ax.grid(alpha=0.3)
         ax.legend()
-    fig.suptitle(f"{r['algo'].upper()} {r['task']} {r['shape']}, lambda {r['lr']:g}, {r['nets']} nets "
-                 f"(mean over nets)")
+    fig.suptitle(
+        f"{r['algo'].upper()} {r['task']} {r['shape']}, lambda {r['lr']:g}, {r['nets']} nets "
+        f"(mean over nets)"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -279,27 +325,53 @@ def plot_sweep(sweep: dict[str, Any], path: str | os.PathLike) -> None:
         if sweep["task"] == "encoder":
             axes[0].plot(lrs, [r["success_rate"] for r in results], "o-", label=tag)
             if algo == "bal" and all("separable_share" in r for r in results):
-                axes[0].plot(lrs, [r["separable_share"] for r in results], ":", color="grey",
-                             label="BAL ceiling (separable hidden codes)")
-            axes[1].plot(lrs, [np.nan if r["epochs_median"] is None else r["epochs_median"] for r in results],
-                         "o-", label=tag)
+                axes[0].plot(
+                    lrs,
+                    [r["separable_share"] for r in results],
+                    ":",
+                    color="grey",
+                    label="BAL ceiling (separable hidden codes)",
+                )
+            axes[1].plot(
+                lrs,
+                [np.nan if r["epochs_median"] is None else r["epochs_median"] for r in results],
+                "o-",
+                label=tag,
+            )
         else:
             for dname, style in (("F", "o-"), ("B", "s--")):
                 for ax, key in zip(axes, ("pat_succ", "bit_succ")):
                     vals = [r[f"{key}_{dname}"] for r in results]
                     if all(v is not None for v in vals):
-                        ax.errorbar(lrs, [v["mean"] for v in vals], yerr=[v["std"] for v in vals],
-                                    fmt=style, capsize=3, label=f"{tag} {dname}")
+                        ax.errorbar(
+                            lrs,
+                            [v["mean"] for v in vals],
+                            yerr=[v["std"] for v in vals],
+                            fmt=style,
+                            capsize=3,
+                            label=f"{tag} {dname}",
+                        )
     bal_runs = sweep["runs"].get("bal", [])
     if bal_runs and "lambda_critical" in bal_runs[0]:
         for ax in axes:
-            ax.axvline(bal_runs[0]["lambda_critical"], color="grey", ls="--", lw=1,
-                       label="lambda_c (BAL pull unstable)")
+            ax.axvline(
+                bal_runs[0]["lambda_critical"],
+                color="grey",
+                ls="--",
+                lw=1,
+                label="lambda_c (BAL pull unstable)",
+            )
     ref = THESIS.get((sweep["task"], "bal"), {})
     lr0 = DEFAULTS[sweep["task"]]["lr"]
-    marks = ([(0, ref.get("success_rate"), "thesis BAL")] if sweep["task"] == "encoder" else
-             [(0, ref.get("pat_succ_F"), "thesis F"), (0, ref.get("pat_succ_B"), "thesis B"),
-              (1, ref.get("bit_succ_B"), "thesis B")])
+    marks = (
+        [(0, ref.get("success_rate"), "thesis BAL")]
+        if sweep["task"] == "encoder"
+        else [
+            (0, ref.get("pat_succ_F"), "thesis F"),
+            (0, ref.get("pat_succ_B"), "thesis B"),
+            (1, ref.get("bit_succ_B"), "thesis B"),
+        ]
+    )
     for i, (ax_i, value, label) in enumerate(marks):
         if value is not None:
             axes[ax_i].plot([lr0], [value], "*", ms=13, color=f"C{3 + i}", label=label)
@@ -314,7 +386,9 @@ def plot_sweep(sweep: dict[str, Any], path: str | os.PathLike) -> None:
         ax.grid(alpha=0.3)
         ax.legend()
     first = next(iter(sweep["runs"].values()))[0]
-    fig.suptitle(f"{sweep['task']} {first['shape']}: {first['nets']} nets, {first['epochs']} epochs, seed {first['seed']}")
+    fig.suptitle(
+        f"{sweep['task']} {first['shape']}: {first['nets']} nets, {first['epochs']} epochs, seed {first['seed']}"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -29,6 +29,7 @@ sequence, the very calls a node makes; the code after the last step is the seque
 function of codes alone, so the final /f5/mirror code of a live sequence is, by
 construction, ``Mind.mirror`` of the final STSp code (tested in test_pipeline_inference).
 """
+
 from __future__ import annotations
 
 import os
@@ -54,16 +55,19 @@ class Encoding:
     dataset the run was trained on: joint angles (radians) per DoF by ``joint_range``,
     retina pixels per coordinate by ``retina_range``, with the dataset's own mapping
     (:func:`mns_ros.data.dataset.to_unit`: clipped to [-1, 1], float32)."""
+
     joint_names: tuple[str, ...]
-    joint_range: np.ndarray      # (16, 2) radians -> -1, 1
-    retina_range: np.ndarray     # (40, 2) pixels -> -1, 1
+    joint_range: np.ndarray  # (16, 2) radians -> -1, 1
+    retina_range: np.ndarray  # (40, 2) pixels -> -1, 1
 
     def __post_init__(self):
         jr = np.asarray(self.joint_range, dtype=np.float64)
         rr = np.asarray(self.retina_range, dtype=np.float64)
         if len(self.joint_names) != N_JOINTS or jr.shape != (N_JOINTS, 2):
-            raise ValueError(f"encoding: expected {N_JOINTS} joint names and a ({N_JOINTS}, 2) "
-                             f"joint_range, got {len(self.joint_names)} and {jr.shape}")
+            raise ValueError(
+                f"encoding: expected {N_JOINTS} joint names and a ({N_JOINTS}, 2) "
+                f"joint_range, got {len(self.joint_names)} and {jr.shape}"
+            )
         if rr.shape != (N_RETINA, 2):
             raise ValueError(f"encoding: expected a ({N_RETINA}, 2) retina_range, got {rr.shape}")
         for name, r in (("joint_range", jr), ("retina_range", rr)):
@@ -82,16 +86,20 @@ class Encoding:
         return to_unit(pixels, self.retina_range)
 
     def to_json(self) -> dict:
-        return {"joint_names": list(self.joint_names), "joint_range": self.joint_range.tolist(),
-                "retina_range": self.retina_range.tolist(), "grasps": list(GRASPS),
-                "perspectives": list(PERSPECTIVES)}
+        return {
+            "joint_names": list(self.joint_names),
+            "joint_range": self.joint_range.tolist(),
+            "retina_range": self.retina_range.tolist(),
+            "grasps": list(GRASPS),
+            "perspectives": list(PERSPECTIVES),
+        }
 
     @classmethod
-    def from_json(cls, d: dict) -> "Encoding":
+    def from_json(cls, d: dict) -> Encoding:
         return cls(tuple(d["joint_names"]), np.array(d["joint_range"]), np.array(d["retina_range"]))
 
     @classmethod
-    def from_dataset(cls, ds) -> "Encoding":
+    def from_dataset(cls, ds) -> Encoding:
         return cls(ds.joint_names, ds.joint_range, ds.retina_range)
 
 
@@ -117,13 +125,15 @@ class AreaCoder:
         if not 1 <= int(k) <= msom.n_units:
             raise ValueError(f"k: expected 1..{msom.n_units} for the {area} map, got {k!r}")
         if response not in RESPONSES:
-            raise ValueError(f"response: expected one of {', '.join(RESPONSES)} for the {area} map, "
-                             f"got {response!r}")
+            raise ValueError(
+                f"response: expected one of {', '.join(RESPONSES)} for the {area} map, "
+                f"got {response!r}"
+            )
         self.msom = msom
         self.k = int(k)
         self.area = area
         self.response = response
-        self.distances: np.ndarray | None = None   # what the last k-WTA selected from
+        self.distances: np.ndarray | None = None  # what the last k-WTA selected from
 
     @property
     def n_units(self) -> int:
@@ -135,7 +145,7 @@ class AreaCoder:
 
     def step(self, s) -> np.ndarray:
         """(k,) ascending active units after one input (eq. 3.29 then k-WTA)."""
-        d = self.msom.step(s)                   # a new array
+        d = self.msom.step(s)  # a new array
         if self.response == "peak" and self.distances is not None:
             d = np.minimum(self.distances, d)
         self.distances = d
@@ -187,13 +197,20 @@ class Readout:
         self.stsa_perspective_hits = np.asarray(stsa_perspective_hits, dtype=np.float64)
         n = len(self.motor_codes)
         if self.motor_codes.ndim != 2 or n == 0 or self.motor_grasp.shape != (n,):
-            raise ValueError(f"readout: expected (n >= 1, units) motor codes and (n,) grasp types, "
-                             f"got {self.motor_codes.shape} and {self.motor_grasp.shape}")
+            raise ValueError(
+                f"readout: expected (n >= 1, units) motor codes and (n,) grasp types, "
+                f"got {self.motor_codes.shape} and {self.motor_grasp.shape}"
+            )
         if self.motor_grasp.min() < 0 or self.motor_grasp.max() >= len(GRASPS):
             raise ValueError(f"readout: grasp types must be 0..{len(GRASPS) - 1}")
-        if (self.stsa_grasp_hits.ndim != 2 or self.stsa_grasp_hits.shape[1] != len(GRASPS)
-                or self.stsa_perspective_hits.shape != (len(self.stsa_grasp_hits), len(PERSPECTIVES))):
-            raise ValueError("readout: STSa hits must be (units, 3) by grasp and (units, 4) by perspective")
+        if (
+            self.stsa_grasp_hits.ndim != 2
+            or self.stsa_grasp_hits.shape[1] != len(GRASPS)
+            or self.stsa_perspective_hits.shape != (len(self.stsa_grasp_hits), len(PERSPECTIVES))
+        ):
+            raise ValueError(
+                "readout: STSa hits must be (units, 3) by grasp and (units, 4) by perspective"
+            )
         self._codes_f = self.motor_codes.astype(np.float64)
 
     @staticmethod
@@ -217,24 +234,43 @@ class Readout:
     def perspective_from_stsa(self, active) -> tuple[int, np.ndarray]:
         """(perspective index, (4,) scores): what an STSa code says about the viewpoint
         (an invariant code should say little)."""
-        p = self._normalise(self.stsa_perspective_hits[np.asarray(active, dtype=np.int64)].sum(axis=0))
+        p = self._normalise(
+            self.stsa_perspective_hits[np.asarray(active, dtype=np.int64)].sum(axis=0)
+        )
         return int(np.argmax(p)), p
 
     def save(self, path) -> None:
-        save_npz(path, READOUT_KIND, READOUT_VERSION,
-                 {"motor_codes": self.motor_codes, "motor_grasp": self.motor_grasp,
-                  "stsa_grasp_hits": self.stsa_grasp_hits,
-                  "stsa_perspective_hits": self.stsa_perspective_hits},
-                 {"rule_mirror": "argmax over grasp types of the largest overlap with a training motor code",
-                  "rule_stsa": "argmax of the summed grasp histograms of the active STSa units"})
+        save_npz(
+            path,
+            READOUT_KIND,
+            READOUT_VERSION,
+            {
+                "motor_codes": self.motor_codes,
+                "motor_grasp": self.motor_grasp,
+                "stsa_grasp_hits": self.stsa_grasp_hits,
+                "stsa_perspective_hits": self.stsa_perspective_hits,
+            },
+            {
+                "rule_mirror": "argmax over grasp types of the largest overlap with a training motor code",
+                "rule_stsa": "argmax of the summed grasp histograms of the active STSa units",
+            },
+        )
 
     @classmethod
-    def load(cls, path) -> "Readout":
-        arrays, _, _ = load_npz(path, READOUT_KIND, READOUT_VERSION, required=(
-            "motor_codes", "motor_grasp", "stsa_grasp_hits", "stsa_perspective_hits"))
+    def load(cls, path) -> Readout:
+        arrays, _, _ = load_npz(
+            path,
+            READOUT_KIND,
+            READOUT_VERSION,
+            required=("motor_codes", "motor_grasp", "stsa_grasp_hits", "stsa_perspective_hits"),
+        )
         try:
-            return cls(arrays["motor_codes"], arrays["motor_grasp"], arrays["stsa_grasp_hits"],
-                       arrays["stsa_perspective_hits"])
+            return cls(
+                arrays["motor_codes"],
+                arrays["motor_grasp"],
+                arrays["stsa_grasp_hits"],
+                arrays["stsa_perspective_hits"],
+            )
         except ValueError as exc:
             raise ModelFileError(f"{os.fspath(path)}: {exc}") from None
 
@@ -243,10 +279,11 @@ class Readout:
 @dataclass
 class Observation:
     """What one visual sequence (or one step of it) evokes."""
-    stsp: np.ndarray         # (k,) STSp code
-    x_B: np.ndarray          # (144,) BAL backward activity
-    mirror: np.ndarray       # (k,) mirror code
-    stsa: np.ndarray         # (k,) STSa code
+
+    stsp: np.ndarray  # (k,) STSp code
+    x_B: np.ndarray  # (144,) BAL backward activity
+    mirror: np.ndarray  # (k,) mirror code
+    stsa: np.ndarray  # (k,) STSa code
     grasp_mirror: int
     scores_mirror: np.ndarray
     grasp_stsa: int
@@ -257,20 +294,36 @@ class Mind:
     """All trained parts of one run: the F5 and STSp coders, the live PF BAL net (one net),
     the STSa map with its k, the read-out and the input encoding."""
 
-    def __init__(self, f5: AreaCoder, stsp: AreaCoder, pf: BAL, stsa: STSa, k_stsa: int,
-                 readout: Readout, encoding: Encoding, stsa_motor: str = "mirror",
-                 stsa_motor_weight: float = 1.0):
+    def __init__(
+        self,
+        f5: AreaCoder,
+        stsp: AreaCoder,
+        pf: BAL,
+        stsa: STSa,
+        k_stsa: int,
+        readout: Readout,
+        encoding: Encoding,
+        stsa_motor: str = "mirror",
+        stsa_motor_weight: float = 1.0,
+    ):
         if pf.n_nets != 1:
             raise ValueError(f"pf: the live graph runs one BAL net, got {pf.n_nets}")
         if (pf.n_x, pf.n_y) != (f5.n_units, stsp.n_units):
-            raise ValueError(f"pf: BAL is {pf.n_x}-{pf.n_h}-{pf.n_y}, the maps have "
-                             f"{f5.n_units} (F5) and {stsp.n_units} (STSp) units")
+            raise ValueError(
+                f"pf: BAL is {pf.n_x}-{pf.n_h}-{pf.n_y}, the maps have "
+                f"{f5.n_units} (F5) and {stsp.n_units} (STSp) units"
+            )
         if stsa.dim != stsp.n_units + f5.n_units and stsa.dim != stsp.n_units:
-            raise ValueError(f"stsa: input dimension {stsa.dim}, expected {stsp.n_units + f5.n_units} "
-                             f"(STSp + F5 codes) or {stsp.n_units} (STSp only)")
+            raise ValueError(
+                f"stsa: input dimension {stsa.dim}, expected {stsp.n_units + f5.n_units} "
+                f"(STSp + F5 codes) or {stsp.n_units} (STSp only)"
+            )
         if not 1 <= int(k_stsa) <= stsa.n_units:
             raise ValueError(f"k_stsa: expected 1..{stsa.n_units}, got {k_stsa!r}")
-        if readout.motor_codes.shape[1] != f5.n_units or len(readout.stsa_grasp_hits) != stsa.n_units:
+        if (
+            readout.motor_codes.shape[1] != f5.n_units
+            or len(readout.stsa_grasp_hits) != stsa.n_units
+        ):
             raise ValueError("readout: does not match the F5 and STSa maps")
         self.f5, self.stsp, self.pf, self.stsa_map = f5, stsp, pf, stsa
         self.k_stsa = int(k_stsa)
@@ -278,7 +331,9 @@ class Mind:
         self.encoding = encoding
         self.stsa_motor = stsa_motor
         if not np.isfinite(stsa_motor_weight) or stsa_motor_weight <= 0:
-            raise ValueError(f"stsa_motor_weight: expected a positive number, got {stsa_motor_weight!r}")
+            raise ValueError(
+                f"stsa_motor_weight: expected a positive number, got {stsa_motor_weight!r}"
+            )
         self.stsa_motor_weight = float(stsa_motor_weight)
 
     @property

@@ -15,11 +15,13 @@ Everything goes into RUN_DIR/level1/: the motor model (motor/) and the dataset
 Where the body is not installed, :class:`Level1Unavailable` says so, and ``mns train``
 asks for --dataset or --csv instead.
 """
+
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from ..data.dataset import GRASPS, GraspDataset
 
@@ -37,7 +39,8 @@ def _body():
     except ImportError:
         raise Level1Unavailable(
             "level 1 (motor training, then dataset generation) needs the body's mns_ros.motor and "
-            "mns_ros.data.generate, which this build lacks; pass --dataset FILE or --csv DIR") from None
+            "mns_ros.data.generate, which this build lacks; pass --dataset FILE or --csv DIR"
+        ) from None
     return motor_train, data_generate
 
 
@@ -54,31 +57,50 @@ def require() -> None:
     _body()
 
 
-def generate_dataset(*, out: Path, params: dict[str, Any], seed: int, progress: bool,
-                     log: Callable[[str], None]) -> tuple[GraspDataset, dict[str, Any]]:
+def generate_dataset(
+    *, out: Path, params: dict[str, Any], seed: int, progress: bool, log: Callable[[str], None]
+) -> tuple[GraspDataset, dict[str, Any]]:
     """Train the motor module and generate a grasp dataset into out/level1; returns
     (dataset, source description for run.json)."""
     motor_train, data_generate = _body()
     from tqdm import tqdm
 
     from .train import file_sha256
+
     base = Path(out) / LEVEL1_DIR
     motor_dir = base / "motor"
     defaults = motor_train.Profile()
     profile = motor_train.Profile(
         reach_episodes=params["level1.reach_episodes"] or defaults.reach_episodes,
-        grasp_episodes=params["level1.grasp_episodes"] or defaults.grasp_episodes, seed=int(seed))
-    log(f"level 1: motor training ({profile.reach_episodes} reach, {profile.grasp_episodes} grasp "
-        f"episodes) into {motor_dir}")
+        grasp_episodes=params["level1.grasp_episodes"] or defaults.grasp_episodes,
+        seed=int(seed),
+    )
+    log(
+        f"level 1: motor training ({profile.reach_episodes} reach, {profile.grasp_episodes} grasp "
+        f"episodes) into {motor_dir}"
+    )
     motor_train.train(profile, str(motor_dir), progress=progress)
     policy = motor_train.load_policy(str(motor_dir))
     n = int(params["level1.instances"])
     log(f"level 1: recording {n} grasps of each type, four perspectives each")
-    with tqdm(total=n * len(GRASPS), desc="grasps", unit="grasp", disable=not progress, leave=False) as bar:
-        ds = data_generate.generate(policy, n, int(seed), progress=bar,
-                                    meta={"model": os.path.abspath(motor_dir), "trained_by": "mns train (level 1)"})
+    with tqdm(
+        total=n * len(GRASPS), desc="grasps", unit="grasp", disable=not progress, leave=False
+    ) as bar:
+        ds = data_generate.generate(
+            policy,
+            n,
+            int(seed),
+            progress=bar,
+            meta={"model": os.path.abspath(motor_dir), "trained_by": "mns train (level 1)"},
+        )
     path = base / "dataset.npz"
     ds.save(str(path))
-    return ds, {"kind": "level1", "path": os.path.abspath(path), "sha256": file_sha256(path),
-                "motor_model": os.path.abspath(motor_dir), "reach_episodes": profile.reach_episodes,
-                "grasp_episodes": profile.grasp_episodes, "instances_per_grasp": n}
+    return ds, {
+        "kind": "level1",
+        "path": os.path.abspath(path),
+        "sha256": file_sha256(path),
+        "motor_model": os.path.abspath(motor_dir),
+        "reach_episodes": profile.reach_episodes,
+        "grasp_episodes": profile.grasp_episodes,
+        "instances_per_grasp": n,
+    }

@@ -35,6 +35,7 @@ motor code during training).
 Names are ``area.parameter`` (``f5.gamma``, ``bal.phase2_epochs``); ``override`` takes
 ``NAME=VALUE`` strings, as ``mns train --set`` does.
 """
+
 from __future__ import annotations
 
 import copy
@@ -43,44 +44,100 @@ from typing import Any
 PROFILES: dict[str, dict[str, Any]] = {}
 
 PROFILES["thesis"] = {
-    "level1.instances": 19, "level1.reach_episodes": 0, "level1.grasp_episodes": 0,
+    "level1.instances": 19,
+    "level1.reach_episodes": 0,
+    "level1.grasp_episodes": 0,
     "split.test_fraction": 0.25,
     "split.successful_only": True,
-    "f5.rows": 12, "f5.cols": 12, "f5.alpha": 0.3, "f5.beta": 0.5, "f5.gamma": 0.02,
-    "f5.epochs": 300, "f5.sigma_start": 6.0, "f5.sigma_end": 0.5, "f5.k": 16, "f5.response": "last",
-    "stsp.rows": 16, "stsp.cols": 16, "stsp.alpha": 0.3, "stsp.beta": 0.7, "stsp.gamma": 0.1,
-    "stsp.epochs": 300, "stsp.sigma_start": 8.0, "stsp.sigma_end": 0.5, "stsp.k": 16, "stsp.response": "last",
-    "bal.n_h": 240, "bal.lam": 0.2, "bal.nets": 50, "bal.phase1_epochs": 1200,
-    "bal.phase2_epochs": 3600, "bal.init": "fan_in_var", "bal.measure_every": 10, "bal.prune": "thesis",
-    "stsa.rows": 12, "stsa.cols": 12, "stsa.alpha": 0.1, "stsa.alpha_lat": 0.5, "stsa.lam": 0.01,
-    "stsa.epochs": 100, "stsa.sigma_start": 6.0, "stsa.sigma_end": 0.5, "stsa.k": 16,
-    "stsa.normalize": "sum", "stsa.a_b": "receiving", "stsa.motor": "mirror", "stsa.motor_weight": 1.0,
+    "f5.rows": 12,
+    "f5.cols": 12,
+    "f5.alpha": 0.3,
+    "f5.beta": 0.5,
+    "f5.gamma": 0.02,
+    "f5.epochs": 300,
+    "f5.sigma_start": 6.0,
+    "f5.sigma_end": 0.5,
+    "f5.k": 16,
+    "f5.response": "last",
+    "stsp.rows": 16,
+    "stsp.cols": 16,
+    "stsp.alpha": 0.3,
+    "stsp.beta": 0.7,
+    "stsp.gamma": 0.1,
+    "stsp.epochs": 300,
+    "stsp.sigma_start": 8.0,
+    "stsp.sigma_end": 0.5,
+    "stsp.k": 16,
+    "stsp.response": "last",
+    "bal.n_h": 240,
+    "bal.lam": 0.2,
+    "bal.nets": 50,
+    "bal.phase1_epochs": 1200,
+    "bal.phase2_epochs": 3600,
+    "bal.init": "fan_in_var",
+    "bal.measure_every": 10,
+    "bal.prune": "thesis",
+    "stsa.rows": 12,
+    "stsa.cols": 12,
+    "stsa.alpha": 0.1,
+    "stsa.alpha_lat": 0.5,
+    "stsa.lam": 0.01,
+    "stsa.epochs": 100,
+    "stsa.sigma_start": 6.0,
+    "stsa.sigma_end": 0.5,
+    "stsa.k": 16,
+    "stsa.normalize": "sum",
+    "stsa.a_b": "receiving",
+    "stsa.motor": "mirror",
+    "stsa.motor_weight": 1.0,
 }
 
-PROFILES["faithful"] = dict(PROFILES["thesis"], **{
-    "level1.instances": 20,
-    "f5.epochs": 100, "stsp.epochs": 100,
-    "bal.nets": 8, "bal.phase1_epochs": 600, "bal.phase2_epochs": 1200,
-    "stsa.epochs": 40,
-})
+PROFILES["faithful"] = dict(
+    PROFILES["thesis"],
+    **{
+        "level1.instances": 20,
+        "f5.epochs": 100,
+        "stsp.epochs": 100,
+        "bal.nets": 8,
+        "bal.phase1_epochs": 600,
+        "bal.phase2_epochs": 1200,
+        "stsa.epochs": 40,
+    },
+)
 
-PROFILES["quick"] = dict(PROFILES["faithful"], **{
-    "f5.response": "peak", "stsp.response": "peak",
-    "f5.rows": 16, "f5.cols": 16, "f5.sigma_start": 8.0,
-    "stsp.rows": 24, "stsp.cols": 24, "stsp.sigma_start": 12.0,
-    "bal.phase1_epochs": 1200, "bal.phase2_epochs": 400,
-})
+PROFILES["quick"] = dict(
+    PROFILES["faithful"],
+    **{
+        "f5.response": "peak",
+        "stsp.response": "peak",
+        "f5.rows": 16,
+        "f5.cols": 16,
+        "f5.sigma_start": 8.0,
+        "stsp.rows": 24,
+        "stsp.cols": 24,
+        "stsp.sigma_start": 12.0,
+        "bal.phase1_epochs": 1200,
+        "bal.phase2_epochs": 400,
+    },
+)
 
-CHOICES = {"stsa.normalize": ("none", "sum"), "stsa.a_b": ("receiving", "winner"),
-           "stsa.motor": ("mirror", "motor", "none"), "bal.init": ("fan_in", "input", "fan_in_var", "input_var"),
-           "bal.prune": ("none", "thesis", "phase1"),
-           "f5.response": ("last", "peak"), "stsp.response": ("last", "peak")}
+CHOICES = {
+    "stsa.normalize": ("none", "sum"),
+    "stsa.a_b": ("receiving", "winner"),
+    "stsa.motor": ("mirror", "motor", "none"),
+    "bal.init": ("fan_in", "input", "fan_in_var", "input_var"),
+    "bal.prune": ("none", "thesis", "phase1"),
+    "f5.response": ("last", "peak"),
+    "stsp.response": ("last", "peak"),
+}
 
 
 def get(name: str) -> dict[str, Any]:
     """A copy of a profile's parameters; ValueError naming the known profiles."""
     if name not in PROFILES:
-        raise ValueError(f"profile: unknown profile {name!r}; expected one of {', '.join(PROFILES)}")
+        raise ValueError(
+            f"profile: unknown profile {name!r}; expected one of {', '.join(PROFILES)}"
+        )
     return copy.deepcopy(PROFILES[name])
 
 
@@ -123,6 +180,7 @@ def override(params: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
 
 def validate(params: dict[str, Any]) -> None:
     """ValueError naming the first parameter outside its allowed range."""
+
     def need(name, ok, what):
         if not ok:
             raise ValueError(f"{name}: expected {what}, got {params[name]!r}")
@@ -134,9 +192,18 @@ def validate(params: dict[str, Any]) -> None:
     for area in ("f5", "stsp", "stsa"):
         for key in ("rows", "cols", "epochs", "k"):
             need(f"{area}.{key}", params[f"{area}.{key}"] >= 1, "a positive integer")
-        need(f"{area}.k", params[f"{area}.k"] <= params[f"{area}.rows"] * params[f"{area}.cols"],
-             "at most rows x cols")
-    for key in ("bal.n_h", "bal.nets", "bal.phase1_epochs", "bal.phase2_epochs", "bal.measure_every"):
+        need(
+            f"{area}.k",
+            params[f"{area}.k"] <= params[f"{area}.rows"] * params[f"{area}.cols"],
+            "at most rows x cols",
+        )
+    for key in (
+        "bal.n_h",
+        "bal.nets",
+        "bal.phase1_epochs",
+        "bal.phase2_epochs",
+        "bal.measure_every",
+    ):
         need(key, params[key] >= 1, "a positive integer")
     need("bal.lam", params["bal.lam"] > 0, "a positive number")
     need("stsa.motor_weight", params["stsa.motor_weight"] > 0, "a positive number")

@@ -20,6 +20,7 @@
 One file per model (mns_ros.models.io). ``RunDir(path).validate()`` raises
 :class:`RunDirError` naming the first missing or damaged file.
 """
+
 from __future__ import annotations
 
 import json
@@ -81,8 +82,10 @@ class RunDir:
             raise RunDirError(f"{self.path}: not a run directory (no such directory)")
         p = self.file(name)
         if not p.is_file():
-            raise RunDirError(f"{self.path}: missing {name} ({FILES.get(name, name)}); "
-                              f"the run is incomplete - train it again")
+            raise RunDirError(
+                f"{self.path}: missing {name} ({FILES.get(name, name)}); "
+                f"the run is incomplete - train it again"
+            )
         return p
 
     def _json(self, name: str) -> dict:
@@ -90,7 +93,9 @@ class RunDir:
         try:
             data = json.loads(p.read_text())
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise RunDirError(f"{p}: damaged {FILES.get(name, name)} ({type(exc).__name__}: {exc})") from None
+            raise RunDirError(
+                f"{p}: damaged {FILES.get(name, name)} ({type(exc).__name__}: {exc})"
+            ) from None
         if not isinstance(data, dict):
             raise RunDirError(f"{p}: damaged {FILES.get(name, name)} (not a JSON object)")
         return data
@@ -102,29 +107,40 @@ class RunDir:
         except ModelFileError as exc:
             raise RunDirError(f"{self.path}: damaged {name} ({FILES[name]}): {exc}") from None
 
-    def validate(self) -> "RunDir":
+    def validate(self) -> RunDir:
         """Check that every file is present, readable and consistent with the others;
         RunDirError naming the first problem. Returns self."""
         m = self.manifest()
         if m.get("format_version") != FORMAT_VERSION:
-            raise RunDirError(f"{self.file('run.json')}: run format version {m.get('format_version')!r}, "
-                              f"this mns_ros reads version {FORMAT_VERSION}")
+            raise RunDirError(
+                f"{self.file('run.json')}: run format version {m.get('format_version')!r}, "
+                f"this mns_ros reads version {FORMAT_VERSION}"
+            )
         if m.get("status") != "complete":
-            raise RunDirError(f"{self.path}: the run did not complete (status {m.get('status')!r}); "
-                              f"train it again")
+            raise RunDirError(
+                f"{self.path}: the run did not complete (status {m.get('status')!r}); "
+                f"train it again"
+            )
         for name in FILES:
             self._need(name)
         self.check_files(m)
         enc = self.encoding()
         ds = self.dataset()
-        if ds.joint_names != enc.joint_names or not np.allclose(ds.joint_range, enc.joint_range) \
-                or not np.allclose(ds.retina_range, enc.retina_range):
+        if (
+            ds.joint_names != enc.joint_names
+            or not np.allclose(ds.joint_range, enc.joint_range)
+            or not np.allclose(ds.retina_range, enc.retina_range)
+        ):
             raise RunDirError(f"{self.file('encoding.json')}: does not match dataset.npz")
         train, test = self.split()
         rows = np.concatenate([train, test])
-        if rows.size and (rows.min() < 0 or rows.max() >= len(ds) or np.unique(rows).size != rows.size):
-            raise RunDirError(f"{self.file('run.json')}: the split does not index dataset.npz "
-                              f"({len(ds)} instances) once each")
+        if rows.size and (
+            rows.min() < 0 or rows.max() >= len(ds) or np.unique(rows).size != rows.size
+        ):
+            raise RunDirError(
+                f"{self.file('run.json')}: the split does not index dataset.npz "
+                f"({len(ds)} instances) once each"
+            )
         self.mind()
         self.curves()
         self.metrics()
@@ -134,13 +150,16 @@ class RunDir:
         """Every file listed in run.json still has the sha256 it had when the run was
         written; RunDirError naming the first that does not (changed or damaged)."""
         import hashlib
+
         m = manifest if manifest is not None else self.manifest()
         for name, digest in (m.get("files") or {}).items():
             p = self._need(name)
             h = hashlib.sha256(p.read_bytes()).hexdigest()
             if h != digest:
-                raise RunDirError(f"{self.path}: {name} ({FILES.get(name, name)}) was changed or damaged since "
-                                  f"training (sha256 differs from run.json)")
+                raise RunDirError(
+                    f"{self.path}: {name} ({FILES.get(name, name)}) was changed or damaged since "
+                    f"training (sha256 differs from run.json)"
+                )
 
     # ------------------------------------------------------------------ loaders
     def manifest(self) -> dict[str, Any]:
@@ -154,7 +173,9 @@ class RunDir:
         try:
             return Encoding.from_json(d)
         except (KeyError, TypeError, ValueError) as exc:
-            raise RunDirError(f"{self.file('encoding.json')}: damaged input encoding ({exc})") from None
+            raise RunDirError(
+                f"{self.file('encoding.json')}: damaged input encoding ({exc})"
+            ) from None
 
     def dataset(self) -> GraspDataset:
         return self._model("dataset.npz", GraspDataset.load)
@@ -163,8 +184,10 @@ class RunDir:
         """(train rows, test rows) into ``dataset()``."""
         s = self.manifest().get("split")
         try:
-            return (np.asarray(s["train"], dtype=np.int64).reshape(-1),
-                    np.asarray(s["test"], dtype=np.int64).reshape(-1))
+            return (
+                np.asarray(s["train"], dtype=np.int64).reshape(-1),
+                np.asarray(s["test"], dtype=np.int64).reshape(-1),
+            )
         except (KeyError, TypeError, ValueError):
             raise RunDirError(f"{self.file('run.json')}: damaged (no train/test split)") from None
 
@@ -206,7 +229,9 @@ class RunDir:
         return self._model("readout.npz", Readout.load)
 
     def curves(self) -> dict[str, np.ndarray]:
-        arrays, meta, _ = self._model("curves.npz", lambda p: load_npz(p, CURVES_KIND, CURVES_VERSION))
+        arrays, meta, _ = self._model(
+            "curves.npz", lambda p: load_npz(p, CURVES_KIND, CURVES_VERSION)
+        )
         arrays["__meta__"] = meta
         return arrays
 
@@ -215,7 +240,7 @@ class RunDir:
         return (self._coder(f5, "f5_msom.npz", "F5"), self._coder(stsp, "stsp_msom.npz", "STSp"))
 
     def _coder(self, msom: MSOM, name: str, area: str) -> AreaCoder:
-        response = msom.meta.get("response", "last")      # runs before the option: the thesis's
+        response = msom.meta.get("response", "last")  # runs before the option: the thesis's
         try:
             return AreaCoder(msom, self._k_of(msom, name), area, response)
         except ValueError as exc:
@@ -226,9 +251,17 @@ class RunDir:
         f5, stsp = self.coders()
         stsa = self.stsa()
         try:
-            return Mind(f5, stsp, self.pf(), stsa, self._k_of(stsa, "stsa_som.npz"), self.readout(),
-                        self.encoding(), stsa.meta.get("motor", "mirror"),
-                        float(stsa.meta.get("motor_weight", 1.0)))
+            return Mind(
+                f5,
+                stsp,
+                self.pf(),
+                stsa,
+                self._k_of(stsa, "stsa_som.npz"),
+                self.readout(),
+                self.encoding(),
+                stsa.meta.get("motor", "mirror"),
+                float(stsa.meta.get("motor_weight", 1.0)),
+            )
         except ValueError as exc:
             if isinstance(exc, RunDirError):
                 raise

@@ -2,13 +2,15 @@
 the body's mns_ros.data.csv_io, the project's one CSV format), bags of the robot's own
 grasps (mns_ros.bags), or level 1 itself - the robot learns its grasps and records them
 (mns_ros.pipeline.level1)."""
+
 from __future__ import annotations
 
 import hashlib
 import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from ..data.dataset import GraspDataset
 from ..models.io import ModelFileError
@@ -29,6 +31,7 @@ def dir_sha256(path: Path) -> str:
 
 def from_file(path: str) -> tuple[GraspDataset, dict[str, Any]]:
     from .train import file_sha256
+
     p = Path(path)
     if not p.is_file():
         raise SourceError(f"--dataset {path}: no such file")
@@ -46,13 +49,15 @@ def from_csv(path: str) -> tuple[GraspDataset, dict[str, Any]]:
     try:
         from ..data import csv_io
     except ImportError:
-        raise SourceError("--csv: this build has no CSV reader (mns_ros.data.csv_io, the body's "
-                          "`mns dataset import` format); pass --dataset FILE") from None
+        raise SourceError(
+            "--csv: this build has no CSV reader (mns_ros.data.csv_io, the body's "
+            "`mns dataset import` format); pass --dataset FILE"
+        ) from None
     try:
         ds = csv_io.import_csv(str(p))
-    except csv_io.CsvFormatError as exc:          # names file and line already
+    except csv_io.CsvFormatError as exc:  # names file and line already
         raise SourceError(f"--csv {exc}") from None
-    except (ValueError, OSError) as exc:          # the dataset container's own checks
+    except (ValueError, OSError) as exc:  # the dataset container's own checks
         raise SourceError(f"--csv {path}: {exc}") from None
     return ds, {"kind": "csv", "path": os.path.abspath(p), "sha256": dir_sha256(p)}
 
@@ -64,6 +69,7 @@ def from_bags(bags: list[str], encoding_run: str) -> tuple[GraspDataset, dict[st
     from ..bags.dataset import dataset_from_bags
     from ..bags.reader import BagError
     from .rundir import RunDir, RunDirError
+
     rd = RunDir(encoding_run)
     try:
         enc = rd.encoding()
@@ -73,7 +79,9 @@ def from_bags(bags: list[str], encoding_run: str) -> tuple[GraspDataset, dict[st
         if not Path(b).exists():
             raise SourceError(f"--from-bag {b}: no such bag")
     try:
-        ds = dataset_from_bags(bags, enc.joint_names, enc.joint_range, enc.retina_range, actor="self")
+        ds = dataset_from_bags(
+            bags, enc.joint_names, enc.joint_range, enc.retina_range, actor="self"
+        )
     except (BagError, ValueError) as exc:
         raise SourceError(f"--from-bag: {exc}") from None
     # The retina values in the bag come from the eye of the recording run's camera node
@@ -91,9 +99,14 @@ def from_bags(bags: list[str], encoding_run: str) -> tuple[GraspDataset, dict[st
     for b in bags:
         p = Path(b)
         h.update(dir_sha256(p).encode() if p.is_dir() else p.read_bytes())
-    return ds, {"kind": "bags", "path": [os.path.abspath(b) for b in bags], "sha256": h.hexdigest(),
-                "encoding_from": os.path.abspath(encoding_run), "skipped": ds.meta.get("skipped", []),
-                "executive_policy": None if policy is None else str(policy.resolve())}
+    return ds, {
+        "kind": "bags",
+        "path": [os.path.abspath(b) for b in bags],
+        "sha256": h.hexdigest(),
+        "encoding_from": os.path.abspath(encoding_run),
+        "skipped": ds.meta.get("skipped", []),
+        "executive_policy": None if policy is None else str(policy.resolve()),
+    }
 
 
 POLICY_FILE = "executive.npz"
@@ -121,13 +134,24 @@ def adopt_policy(source: dict[str, Any], out: Path) -> Path | None:
         shutil.copyfile(policy, tmp)
         os.replace(tmp, dest)
     except OSError as exc:
-        raise SourceError(f"cannot copy the recording run's executive policy {policy} into {out}: {exc}") from None
+        raise SourceError(
+            f"cannot copy the recording run's executive policy {policy} into {out}: {exc}"
+        ) from None
     return dest
 
 
-def load_source(dataset: str | None, csv: str | None, *, out: Path, params: dict[str, Any], seed: int,
-                progress: bool, log: Callable[[str], None], bags: list[str] | None = None,
-                encoding_run: str | None = None) -> tuple[GraspDataset, dict]:
+def load_source(
+    dataset: str | None,
+    csv: str | None,
+    *,
+    out: Path,
+    params: dict[str, Any],
+    seed: int,
+    progress: bool,
+    log: Callable[[str], None],
+    bags: list[str] | None = None,
+    encoding_run: str | None = None,
+) -> tuple[GraspDataset, dict]:
     """(dataset, source description for run.json). Without a file, CSV directory or bags,
     level 1 runs into ``out`` (which must have been prepared: train.prepare_out)."""
     if dataset is not None:
@@ -137,6 +161,7 @@ def load_source(dataset: str | None, csv: str | None, *, out: Path, params: dict
     if bags:
         return from_bags(bags, encoding_run)
     from .level1 import Level1Unavailable, generate_dataset
+
     try:
         return generate_dataset(out=out, params=params, seed=seed, progress=progress, log=log)
     except Level1Unavailable as exc:

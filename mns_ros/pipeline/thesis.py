@@ -1,5 +1,6 @@
 """The set-up and published numbers of the thesis's BAL experiments (section 5.2), kept
 free of heavy imports so the command line can show them in its help."""
+
 from __future__ import annotations
 
 from typing import Any

@@ -17,6 +17,7 @@ run directory the live nodes load.
 Sub-seeds for the split and every model come from one seed (numpy SeedSequence), so a
 seed reproduces a run exactly.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -26,8 +27,9 @@ import platform
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -44,9 +46,11 @@ from .evaluate import Codes, assoc_stats, evaluate_mind, stats
 from .inference import AreaCoder, Encoding, Mind, Readout, bits
 from .rundir import CURVES_KIND, CURVES_VERSION, FILES, FORMAT_VERSION, RunDir
 
-SELECTION = ("best on the train set: grasp type recognised from the mirror code of every train view "
-             "(instances pruned away from BAL's pairs included), then phase-2 patSucc B, bitSucc B, MSE B, "
-             "patSucc F, bitSucc F, MSE F")
+SELECTION = (
+    "best on the train set: grasp type recognised from the mirror code of every train view "
+    "(instances pruned away from BAL's pairs included), then phase-2 patSucc B, bitSucc B, MSE B, "
+    "patSucc F, bitSucc F, MSE F"
+)
 
 
 class TrainError(ValueError):
@@ -74,9 +78,13 @@ def prepare_out(out: Path, force: bool) -> None:
         raise TrainError(f"--out {out}: exists and is not a directory")
     if out.is_dir() and any(out.iterdir()):
         if not force:
-            raise TrainError(f"--out {out}: directory exists and is not empty (use --force to replace a run)")
+            raise TrainError(
+                f"--out {out}: directory exists and is not empty (use --force to replace a run)"
+            )
         if not (out / "run.json").exists():
-            raise TrainError(f"--out {out}: not empty and not a run directory; refusing to overwrite it")
+            raise TrainError(
+                f"--out {out}: not empty and not a run directory; refusing to overwrite it"
+            )
         for name in FILES:
             (out / name).unlink(missing_ok=True)
         for sub in ("report", "level1"):
@@ -96,8 +104,10 @@ def _select_rows(ds: GraspDataset, successful_only: bool) -> np.ndarray:
         n = int((ds.grasp[rows] == g).sum())
         if n < 2:
             what = "successful " if successful_only else ""
-            raise TrainError(f"dataset: {n} {what}instance(s) of the {name} grasp; levels 2-4 need at "
-                             f"least 2 of every grasp type (one to train on, one to hold out)")
+            raise TrainError(
+                f"dataset: {n} {what}instance(s) of the {name} grasp; levels 2-4 need at "
+                f"least 2 of every grasp type (one to train on, one to hold out)"
+            )
     return rows
 
 
@@ -113,6 +123,7 @@ def train_bal_measured(bal: BAL, X, Y, epochs: int, every: int, progress: bool, 
     bar = None
     if progress:
         from tqdm import tqdm
+
         bar = tqdm(total=epochs, desc=desc, unit="epoch", leave=False, dynamic_ncols=True)
     done = 0
     try:
@@ -124,7 +135,10 @@ def train_bal_measured(bal: BAL, X, Y, epochs: int, every: int, progress: bool, 
             at.append(bal.epochs_trained)
             if bar is not None:
                 bar.update(e)
-                bar.set_postfix(patF=f"{rows[-1]['pat_succ_F'].mean():.3f}", patB=f"{rows[-1]['pat_succ_B'].mean():.3f}")
+                bar.set_postfix(
+                    patF=f"{rows[-1]['pat_succ_F'].mean():.3f}",
+                    patB=f"{rows[-1]['pat_succ_B'].mean():.3f}",
+                )
     finally:
         if bar is not None:
             bar.close()
@@ -170,7 +184,9 @@ def prune_pairs(motor_codes: np.ndarray, visual_codes: np.ndarray, rows: np.ndar
     return np.array(keep, dtype=np.int64)
 
 
-def recognition_per_net(bal: BAL, Y: np.ndarray, truth: np.ndarray, readout: Readout, k: int) -> np.ndarray:
+def recognition_per_net(
+    bal: BAL, Y: np.ndarray, truth: np.ndarray, readout: Readout, k: int
+) -> np.ndarray:
     """(n_nets,) share of the visual codes Y (P, n_y) whose mirror code (k-WTA of each
     net's x^B) the read-out assigns to the grasp type ``truth`` (P,)."""
     _, x_B = bal.backward(Y)
@@ -188,18 +204,32 @@ def _mirror_over_nets(bal: BAL, codes: Codes, rows: np.ndarray, readout: Readout
     X = codes.motor_bits(rows)
     g = codes.grasp[rows]
     for p, deg in enumerate(PERSPECTIVES):
-        _, x_B = bal.backward(codes.stsp_bits(rows, p))           # (nets, P, 144)
+        _, x_B = bal.backward(codes.stsp_bits(rows, p))  # (nets, P, 144)
         m = association_measures(x_B, X)
         rec = recognition_per_net(bal, codes.stsp_bits(rows, p), g, readout, k)
-        out[str(deg)] = {"pat_succ": stats(m["pat_succ"]), "bit_succ": stats(m["bit_succ"]),
-                         "recognition": stats(rec)}
+        out[str(deg)] = {
+            "pat_succ": stats(m["pat_succ"]),
+            "bit_succ": stats(m["bit_succ"]),
+            "recognition": stats(rec),
+        }
     return out
 
 
-def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, Any], seed: int, *,
-              command: str, source: dict[str, Any], profile: str, force: bool = False,
-              progress: bool = True, log: Callable[[str], None] | None = None,
-              report: bool = True, prepared: bool = False) -> RunDir:
+def train_run(
+    dataset: GraspDataset,
+    out: str | os.PathLike,
+    params: dict[str, Any],
+    seed: int,
+    *,
+    command: str,
+    source: dict[str, Any],
+    profile: str,
+    force: bool = False,
+    progress: bool = True,
+    log: Callable[[str], None] | None = None,
+    report: bool = True,
+    prepared: bool = False,
+) -> RunDir:
     """Train levels 2-4 on ``dataset`` into the run directory ``out`` (see the module
     docstring); returns the RunDir. ``source`` describes where the dataset came from (kind,
     path, sha256), ``command`` the exact command line; both go into run.json.
@@ -217,38 +247,74 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
 
     rows = _select_rows(dataset, P["split.successful_only"])
     ds = dataset.subset(rows)
-    ds.meta = dict(ds.meta, used_rows_of_source=int(len(rows)), source_rows=int(len(dataset)))   # placements follow the rows
+    ds.meta = dict(
+        ds.meta, used_rows_of_source=int(len(rows)), source_rows=int(len(dataset))
+    )  # placements follow the rows
     train, test = ds.split(P["split.test_fraction"], seeds["split"])
     encoding = Encoding.from_dataset(ds)
     manifest = {
-        "format_version": FORMAT_VERSION, "mns_ros_version": __version__, "status": "training",
-        "profile": profile, "seed": int(seed), "command": command, "dataset": dict(source),
-        "parameters": P, "sub_seeds": seeds,
-        "split": {"test_fraction": P["split.test_fraction"], "train": train.tolist(), "test": test.tolist(),
-                  "rule": "per grasp type, a seeded random share of the instances is held out"},
-        "python": platform.python_version(), "numpy": np.__version__,
+        "format_version": FORMAT_VERSION,
+        "mns_ros_version": __version__,
+        "status": "training",
+        "profile": profile,
+        "seed": int(seed),
+        "command": command,
+        "dataset": dict(source),
+        "parameters": P,
+        "sub_seeds": seeds,
+        "split": {
+            "test_fraction": P["split.test_fraction"],
+            "train": train.tolist(),
+            "test": test.tolist(),
+            "rule": "per grasp type, a seeded random share of the instances is held out",
+        },
+        "python": platform.python_version(),
+        "numpy": np.__version__,
     }
     _write_json(out / "run.json", manifest)
     ds.save(out / "dataset.npz")
     manifest["dataset"]["run_copy_sha256"] = file_sha256(out / "dataset.npz")
-    manifest["dataset"].update({"instances": int(len(ds)), "dropped_unsuccessful": int(len(dataset) - len(ds)),
-                                "source_kind": ds.meta.get("source", "unknown")})
+    manifest["dataset"].update(
+        {
+            "instances": int(len(ds)),
+            "dropped_unsuccessful": int(len(dataset) - len(ds)),
+            "source_kind": ds.meta.get("source", "unknown"),
+        }
+    )
     _write_json(out / "encoding.json", encoding.to_json())
-    say(f"dataset: {len(ds)} instances ({', '.join(f'{(ds.grasp == g).sum()} {n}' for g, n in enumerate(GRASPS))}); "
-        f"{len(train)} train, {len(test)} held out")
+    say(
+        f"dataset: {len(ds)} instances ({', '.join(f'{(ds.grasp == g).sum()} {n}' for g, n in enumerate(GRASPS))}); "
+        f"{len(train)} train, {len(test)} held out"
+    )
 
     # ---------------------------------------------------------------- level 2: MSOMs
     maps = {}
     histories = {}
-    for area, key, data, dim in (("F5", "f5", [ds.motor[i] for i in train], ds.motor[0].shape[1]),
-                                 ("STSp", "stsp", [ds.visual[i][p] for i in train for p in range(len(PERSPECTIVES))],
-                                  ds.visual[0].shape[2])):
+    for area, key, data, dim in (
+        ("F5", "f5", [ds.motor[i] for i in train], ds.motor[0].shape[1]),
+        (
+            "STSp",
+            "stsp",
+            [ds.visual[i][p] for i in train for p in range(len(PERSPECTIVES))],
+            ds.visual[0].shape[2],
+        ),
+    ):
         t0 = time.perf_counter()
-        say(f"level 2: {area} MSOM {P[key + '.rows']}x{P[key + '.cols']} on {len(data)} sequences, "
-            f"{P[key + '.epochs']} epochs")
-        m = MSOM(P[key + ".rows"], P[key + ".cols"], dim, alpha=P[key + ".alpha"], beta=P[key + ".beta"],
-                 gamma=P[key + ".gamma"], sigma_start=P[key + ".sigma_start"], sigma_end=P[key + ".sigma_end"],
-                 seed=seeds[key])
+        say(
+            f"level 2: {area} MSOM {P[key + '.rows']}x{P[key + '.cols']} on {len(data)} sequences, "
+            f"{P[key + '.epochs']} epochs"
+        )
+        m = MSOM(
+            P[key + ".rows"],
+            P[key + ".cols"],
+            dim,
+            alpha=P[key + ".alpha"],
+            beta=P[key + ".beta"],
+            gamma=P[key + ".gamma"],
+            sigma_start=P[key + ".sigma_start"],
+            sigma_end=P[key + ".sigma_end"],
+            seed=seeds[key],
+        )
         histories[area] = m.train(data, P[key + ".epochs"], progress=progress)
         maps[area] = m
         durations[f"msom_{key}"] = time.perf_counter() - t0
@@ -258,7 +324,9 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
     # ---------------------------------------------------------------- codes
     t0 = time.perf_counter()
     motor_codes = f5.encode_all(ds.motor)
-    visual_codes = np.array([[stsp.encode(v[p]) for p in range(len(PERSPECTIVES))] for v in ds.visual])
+    visual_codes = np.array(
+        [[stsp.encode(v[p]) for p in range(len(PERSPECTIVES))] for v in ds.visual]
+    )
     Xall = np.array([bits(c, f5.n_units) for c in motor_codes])
     Yall = np.array([[bits(c, stsp.n_units) for c in inst] for inst in visual_codes])
     durations["codes"] = time.perf_counter() - t0
@@ -270,63 +338,122 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
 
     # ---------------------------------------------------------------- level 3: BAL
     t0 = time.perf_counter()
-    bal = BAL(f5.n_units, P["bal.n_h"], stsp.n_units, n_nets=P["bal.nets"], lam=P["bal.lam"],
-              seed=seeds["bal"], init=P["bal.init"])
+    bal = BAL(
+        f5.n_units,
+        P["bal.n_h"],
+        stsp.n_units,
+        n_nets=P["bal.nets"],
+        lam=P["bal.lam"],
+        seed=seeds["bal"],
+        init=P["bal.init"],
+    )
     prune = P["bal.prune"]
     bal_rows = prune_pairs(motor_codes, visual_codes, train) if prune != "none" else train
     bal_rows2 = bal_rows if prune == "thesis" else train
     if prune != "none":
-        say(f"level 3: pruning as in thesis 5.3.1 keeps {len(bal_rows)} of {len(train)} train instances "
-            f"for phase {'1 and 2' if prune == 'thesis' else '1'}")
+        say(
+            f"level 3: pruning as in thesis 5.3.1 keeps {len(bal_rows)} of {len(train)} train instances "
+            f"for phase {'1 and 2' if prune == 'thesis' else '1'}"
+        )
     X1, Y1 = pairs(bal_rows, 1)
-    say(f"level 3: BAL {bal.n_x}-{bal.n_h}-{bal.n_y} x{bal.n_nets} nets, phase 1 on {len(X1)} "
-        f"(motor, self-view) pairs, {P['bal.phase1_epochs']} epochs")
-    h1 = train_bal_measured(bal, X1, Y1, P["bal.phase1_epochs"], P["bal.measure_every"], progress, "BAL phase 1")
+    say(
+        f"level 3: BAL {bal.n_x}-{bal.n_h}-{bal.n_y} x{bal.n_nets} nets, phase 1 on {len(X1)} "
+        f"(motor, self-view) pairs, {P['bal.phase1_epochs']} epochs"
+    )
+    h1 = train_bal_measured(
+        bal, X1, Y1, P["bal.phase1_epochs"], P["bal.measure_every"], progress, "BAL phase 1"
+    )
     ev = {"phase1": {"train": bal.evaluate(X1, Y1)}}
     if len(test):
         ev["phase1"]["heldout"] = bal.evaluate(*pairs(test, 1))
     phase1_match = {"yF": bal.forward(X1)[1] > 0.5, "xB": bal.backward(Y1)[1] > 0.5}
     X2, Y2 = pairs(bal_rows2, 2)
-    say(f"level 3: BAL phase 2 on {len(X2)} (motor, view) pairs (1:{len(PERSPECTIVES)}), "
-        f"{P['bal.phase2_epochs']} epochs")
-    h2 = train_bal_measured(bal, X2, Y2, P["bal.phase2_epochs"], P["bal.measure_every"], progress, "BAL phase 2")
+    say(
+        f"level 3: BAL phase 2 on {len(X2)} (motor, view) pairs (1:{len(PERSPECTIVES)}), "
+        f"{P['bal.phase2_epochs']} epochs"
+    )
+    h2 = train_bal_measured(
+        bal, X2, Y2, P["bal.phase2_epochs"], P["bal.measure_every"], progress, "BAL phase 2"
+    )
     ev["phase2"] = {"train": bal.evaluate(X2, Y2), "self_view": bal.evaluate(X1, Y1)}
     if len(test):
         ev["phase2"]["heldout"] = bal.evaluate(*pairs(test, 2))
     e2 = ev["phase2"]["train"]
-    motor_readout = Readout(Xall[train].astype(np.uint8), ds.grasp[train], np.zeros((1, len(GRASPS))),
-                            np.zeros((1, len(PERSPECTIVES))))
-    rec_train = recognition_per_net(bal, Yall[train].reshape(-1, stsp.n_units),
-                                    np.repeat(ds.grasp[train], len(PERSPECTIVES)), motor_readout, f5.k)
-    order = np.lexsort((e2["mse_F"], -e2["bit_succ_F"], -e2["pat_succ_F"], e2["mse_B"],
-                        -e2["bit_succ_B"], -e2["pat_succ_B"], -rec_train))
+    motor_readout = Readout(
+        Xall[train].astype(np.uint8),
+        ds.grasp[train],
+        np.zeros((1, len(GRASPS))),
+        np.zeros((1, len(PERSPECTIVES))),
+    )
+    rec_train = recognition_per_net(
+        bal,
+        Yall[train].reshape(-1, stsp.n_units),
+        np.repeat(ds.grasp[train], len(PERSPECTIVES)),
+        motor_readout,
+        f5.k,
+    )
+    order = np.lexsort(
+        (
+            e2["mse_F"],
+            -e2["bit_succ_F"],
+            -e2["pat_succ_F"],
+            e2["mse_B"],
+            -e2["bit_succ_B"],
+            -e2["pat_succ_B"],
+            -rec_train,
+        )
+    )
     live = int(order[0])
     pf = bal.select(live)
-    pf.meta = {"selected_from": live, "nets_trained": bal.n_nets, "selection": SELECTION,
-               "k_x": f5.k, "k_y": stsp.k, "phase1_epochs": P["bal.phase1_epochs"],
-               "phase2_epochs": P["bal.phase2_epochs"]}
+    pf.meta = {
+        "selected_from": live,
+        "nets_trained": bal.n_nets,
+        "selection": SELECTION,
+        "k_x": f5.k,
+        "k_y": stsp.k,
+        "phase1_epochs": P["bal.phase1_epochs"],
+        "phase2_epochs": P["bal.phase2_epochs"],
+    }
     durations["bal"] = time.perf_counter() - t0
-    say(f"level 3: live net {live} (train: recognition {rec_train[live]:.3f}, phase-2 patSucc B "
-        f"{e2['pat_succ_B'][live]:.3f}, F {e2['pat_succ_F'][live]:.3f})")
+    say(
+        f"level 3: live net {live} (train: recognition {rec_train[live]:.3f}, phase-2 patSucc B "
+        f"{e2['pat_succ_B'][live]:.3f}, F {e2['pat_succ_F'][live]:.3f})"
+    )
 
     # ---------------------------------------------------------------- level 4: STSa
     t0 = time.perf_counter()
     motor_in = P["stsa.motor"]
     dim = stsp.n_units + (f5.n_units if motor_in != "none" else 0)
-    stsa = STSa(P["stsa.rows"], P["stsa.cols"], dim, alpha=P["stsa.alpha"], alpha_lat=P["stsa.alpha_lat"],
-                lam=P["stsa.lam"], sigma_start=P["stsa.sigma_start"], sigma_end=P["stsa.sigma_end"],
-                a_b=P["stsa.a_b"], normalize=P["stsa.normalize"], seed=seeds["stsa"])
+    stsa = STSa(
+        P["stsa.rows"],
+        P["stsa.cols"],
+        dim,
+        alpha=P["stsa.alpha"],
+        alpha_lat=P["stsa.alpha_lat"],
+        lam=P["stsa.lam"],
+        sigma_start=P["stsa.sigma_start"],
+        sigma_end=P["stsa.sigma_end"],
+        a_b=P["stsa.a_b"],
+        normalize=P["stsa.normalize"],
+        seed=seeds["stsa"],
+    )
     stsa.meta = {"k": P["stsa.k"], "motor": motor_in, "motor_weight": P["stsa.motor_weight"]}
-    dummy = Readout(Xall[train].astype(np.uint8), ds.grasp[train], np.zeros((stsa.n_units, len(GRASPS))),
-                    np.zeros((stsa.n_units, len(PERSPECTIVES))))
+    dummy = Readout(
+        Xall[train].astype(np.uint8),
+        ds.grasp[train],
+        np.zeros((stsa.n_units, len(GRASPS))),
+        np.zeros((stsa.n_units, len(PERSPECTIVES))),
+    )
     mind = Mind(f5, stsp, pf, stsa, P["stsa.k"], dummy, encoding, motor_in, P["stsa.motor_weight"])
     inputs = []
     for i in train:
         for p in range(len(PERSPECTIVES)):
-            f5_part = (mind.mirror(visual_codes[i, p])[1] if motor_in == "mirror" else motor_codes[i])
+            f5_part = mind.mirror(visual_codes[i, p])[1] if motor_in == "mirror" else motor_codes[i]
             inputs.append(mind.stsa_input(visual_codes[i, p], f5_part))
-    say(f"level 4: STSa {stsa.rows}x{stsa.cols} on {len(inputs)} views (F5 input: {motor_in}), "
-        f"{P['stsa.epochs']} epochs")
+    say(
+        f"level 4: STSa {stsa.rows}x{stsa.cols} on {len(inputs)} views (F5 input: {motor_in}), "
+        f"{P['stsa.epochs']} epochs"
+    )
     histories["STSa"] = stsa.train(np.array(inputs), P["stsa.epochs"], progress=progress)
     durations["stsa"] = time.perf_counter() - t0
 
@@ -343,7 +470,9 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
 
     # ---------------------------------------------------------------- files
     maps["F5"].save(out / "f5_msom.npz", meta={"area": "F5", "k": f5.k, "response": f5.response})
-    maps["STSp"].save(out / "stsp_msom.npz", meta={"area": "STSp", "k": stsp.k, "response": stsp.response})
+    maps["STSp"].save(
+        out / "stsp_msom.npz", meta={"area": "STSp", "k": stsp.k, "response": stsp.response}
+    )
     pf.save(out / "pf_bal.npz")
     stsa.save(out / "stsa_som.npz")
     readout.save(out / "readout.npz")
@@ -359,19 +488,38 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
             curves[f"{area}_{key}"] = np.array([e[key] for e in hist])
     curves["phase1_match_yF"] = phase1_match["yF"][live].astype(np.uint8)
     curves["phase1_match_xB"] = phase1_match["xB"][live].astype(np.uint8)
-    save_npz(out / "curves.npz", CURVES_KIND, CURVES_VERSION, curves,
-             {"live_net": live, "train_rows": train.tolist(), "bal_rows": bal_rows.tolist()})
+    save_npz(
+        out / "curves.npz",
+        CURVES_KIND,
+        CURVES_VERSION,
+        curves,
+        {"live_net": live, "train_rows": train.tolist(), "bal_rows": bal_rows.tolist()},
+    )
 
     # ---------------------------------------------------------------- metrics
     t0 = time.perf_counter()
     say("evaluating on the train and held-out instances")
     codes = Codes(mind, ds)
-    metrics = {"run": {"profile": profile, "seed": int(seed), "dataset_source": ds.meta.get("source", "unknown"),
-                       "instances": int(len(ds)), "train": int(len(train)), "heldout": int(len(test))}}
+    metrics = {
+        "run": {
+            "profile": profile,
+            "seed": int(seed),
+            "dataset_source": ds.meta.get("source", "unknown"),
+            "instances": int(len(ds)),
+            "train": int(len(train)),
+            "heldout": int(len(test)),
+        }
+    }
     metrics.update(evaluate_mind(mind, ds, train, test, codes))
-    bal_stats: dict[str, Any] = {"nets": bal.n_nets, "live_net": live, "selection": SELECTION,
-                                 "lam": bal.lam, "n_h": bal.n_h, "prune": prune,
-                                 "train_instances": {"phase1": int(len(bal_rows)), "phase2": int(len(bal_rows2))}}
+    bal_stats: dict[str, Any] = {
+        "nets": bal.n_nets,
+        "live_net": live,
+        "selection": SELECTION,
+        "lam": bal.lam,
+        "n_h": bal.n_h,
+        "prune": prune,
+        "train_instances": {"phase1": int(len(bal_rows)), "phase2": int(len(bal_rows2))},
+    }
     for ph in ("phase1", "phase2"):
         entry = assoc_stats(ev[ph]["train"])
         entry["epochs"] = P[f"bal.{ph}_epochs"]
@@ -383,19 +531,32 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
     bal_stats["train_recognition_per_net"] = [float(r) for r in rec_train]
     bal_stats["live"] = metrics["bal"]["live"]
     metrics["bal"] = bal_stats
-    metrics["mirror"]["nets"] = {name: _mirror_over_nets(bal, codes, rows_, readout, f5.k)
-                                 for name, rows_ in (("train", train), ("heldout", test)) if len(rows_)}
+    metrics["mirror"]["nets"] = {
+        name: _mirror_over_nets(bal, codes, rows_, readout, f5.k)
+        for name, rows_ in (("train", train), ("heldout", test))
+        if len(rows_)
+    }
     durations["evaluate"] = time.perf_counter() - t0
     _write_json(out / "metrics.json", metrics)
 
     durations["total_levels_2_4"] = time.perf_counter() - t_start
-    manifest.update({"status": "complete", "live_bal_net": live, "durations_s": durations,
-                     "files": {n: file_sha256(out / n) for n in FILES if n not in ("run.json",)
-                               and (out / n).exists()}})
+    manifest.update(
+        {
+            "status": "complete",
+            "live_bal_net": live,
+            "durations_s": durations,
+            "files": {
+                n: file_sha256(out / n)
+                for n in FILES
+                if n not in ("run.json",) and (out / n).exists()
+            },
+        }
+    )
     _write_json(out / "run.json", manifest)
     rd = RunDir(out)
     if report:
         from .report import write_report
+
         say("writing the report")
         write_report(rd)
     return rd
@@ -404,4 +565,5 @@ def train_run(dataset: GraspDataset, out: str | os.PathLike, params: dict[str, A
 def command_line() -> str:
     """The command as typed (for run.json)."""
     import shlex
+
     return " ".join(shlex.quote(a) for a in [os.path.basename(sys.argv[0])] + sys.argv[1:])

@@ -1,13 +1,14 @@
 """A short-lived, hidden rclpy node for the ``mns`` command's graph verbs."""
+
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Iterator
 
 
 @contextmanager
-def cli_node(purpose: str) -> Iterator["rclpy.node.Node"]:  # noqa: F821
+def cli_node(purpose: str) -> Iterator[rclpy.node.Node]:
     """Yield a node named ``_mns_<purpose>_<pid>`` (the leading underscore hides it, as
     ros2cli hides its own). Ctrl-C or SIGTERM (rclpy's handler shuts the context down)
     ends the block with KeyboardInterrupt - also when what was running at that moment
@@ -22,7 +23,7 @@ def cli_node(purpose: str) -> Iterator["rclpy.node.Node"]:  # noqa: F821
         yield node
     except ExternalShutdownException:
         raise KeyboardInterrupt from None
-    except RuntimeError:            # rclpy's RCLError is one
+    except RuntimeError:  # rclpy's RCLError is one
         if rclpy.ok():
             raise
         raise KeyboardInterrupt from None

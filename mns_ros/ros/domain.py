@@ -1,13 +1,14 @@
 """A ROS_DOMAIN_ID of a run's own: domains 1-101 are tried in turn and the first whose
 lock file can be taken is held until the process ends, so concurrent test runs (and CI)
 on one machine never hear each other."""
+
 from __future__ import annotations
 
 import fcntl
 import os
 import tempfile
 
-_held: list = []   # open lock files; closing one releases its domain
+_held: list = []  # open lock files; closing one releases its domain
 
 
 def claim_domain_id(first: int = 1, last: int = 101, start: int | None = None) -> int:

@@ -1,9 +1,10 @@
 """Waiting on the ROS graph and choosing QoS, for the CLI and the tests. Discovery takes
 0.05-3 s here, so every wait polls with a deadline instead of sleeping a fixed time."""
+
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -11,7 +12,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 POLL_S = 0.02
 
 
-def poll_until(condition: Callable[[], bool], timeout: float | None, node: Node | None = None) -> bool:
+def poll_until(
+    condition: Callable[[], bool], timeout: float | None, node: Node | None = None
+) -> bool:
     """Poll ``condition`` until it holds or ``timeout`` seconds pass (None: forever).
     With a node, its callbacks are serviced while waiting."""
     deadline = None if timeout is None else time.monotonic() + timeout
@@ -22,6 +25,7 @@ def poll_until(condition: Callable[[], bool], timeout: float | None, node: Node 
             return False
         if node is not None:
             import rclpy
+
             rclpy.spin_once(node, timeout_sec=POLL_S)
         else:
             time.sleep(POLL_S)

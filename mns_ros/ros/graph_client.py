@@ -2,12 +2,13 @@
 demonstrator and collect, per grasp sequence, everything the graph said about it - the
 grasp events, the visual input, every map's codes, the recognitions and the acting arm's
 joint states. Used by ``mns demo``, ``mns bench graph`` and the graph tests."""
+
 from __future__ import annotations
 
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -15,10 +16,13 @@ from .diagnostics import values_by_node
 from .matching import not_rejoined, unheard, unmatched
 from .motor_reports import is_not_ready, parse_abandoned
 
-NOT_READY_RETRY_S = 0.1       # between requests a just-started motor node refused
+NOT_READY_RETRY_S = 0.1  # between requests a just-started motor node refused
 
-STREAM_TOPICS = {             # topic -> key in Sequence.codes
-    "f5/code": "f5", "stsp/code": "stsp", "f5/mirror": "mirror", "stsp/expected": "expected",
+STREAM_TOPICS = {  # topic -> key in Sequence.codes
+    "f5/code": "f5",
+    "stsp/code": "stsp",
+    "f5/mirror": "mirror",
+    "stsp/expected": "expected",
     "stsa/code": "stsa",
 }
 
@@ -30,11 +34,12 @@ def _ns(stamp) -> int:
 @dataclass
 class Sequence:
     """What the graph published about one grasp sequence."""
+
     seq: int
-    start: object = None                  # GraspEvent START
-    end: object = None                    # GraspEvent END
-    result: object = None                 # GraspEvent RESULT
-    inputs: list = field(default_factory=list)              # /stsp/input (all perspectives)
+    start: object = None  # GraspEvent START
+    end: object = None  # GraspEvent END
+    result: object = None  # GraspEvent RESULT
+    inputs: list = field(default_factory=list)  # /stsp/input (all perspectives)
     codes: dict = field(default_factory=lambda: {k: [] for k in STREAM_TOPICS.values()})
     recognitions: list = field(default_factory=list)
 
@@ -61,23 +66,31 @@ class Sequence:
         p = self.perspective if perspective is None else perspective
         steps = {int(m.step): m for m in self.inputs if int(m.perspective) == p}
         n = int(self.end.steps) if self.end is not None else len(steps)
-        return np.array([np.asarray(steps[s].retina, dtype=np.float64) for s in range(n) if s in steps])
+        return np.array(
+            [np.asarray(steps[s].retina, dtype=np.float64) for s in range(n) if s in steps]
+        )
 
 
 class GraphClient:
     """Subscribes to the graph's outputs and requests grasps through ``cacla_motor``.
     ``spin_once(timeout_s)`` services the node's callbacks (default: rclpy.spin_once)."""
 
-    def __init__(self, node, joint_names, spin_once: Callable[[float], None] | None = None,
-                 motor_service: str = "/cacla_motor/request_grasp"):
+    def __init__(
+        self,
+        node,
+        joint_names,
+        spin_once: Callable[[float], None] | None = None,
+        motor_service: str = "/cacla_motor/request_grasp",
+    ):
+        from diagnostic_msgs.msg import DiagnosticArray
         from mns_msgs.msg import GraspEvent, Keypoints, Recognition, SparseCode
         from mns_msgs.srv import RequestGrasp
-        from diagnostic_msgs.msg import DiagnosticArray
         from rcl_interfaces.msg import Log
         from sensor_msgs.msg import JointState
 
         from .qos import EVENTS, STREAM, watcher
-        events, stream = watcher(EVENTS), watcher(STREAM)      # the graph's profiles, deeper
+
+        events, stream = watcher(EVENTS), watcher(STREAM)  # the graph's profiles, deeper
         import rclpy
 
         self.node = node
@@ -86,7 +99,7 @@ class GraphClient:
         self.spin_once = spin_once or (lambda t: rclpy.spin_once(node, timeout_sec=t))
         self.sequences: dict[int, Sequence] = {}
         self.events: list = []
-        self._joints = {0: deque(maxlen=4000), 1: deque(maxlen=4000)}      # actor -> (stamp, q)
+        self._joints = {0: deque(maxlen=4000), 1: deque(maxlen=4000)}  # actor -> (stamp, q)
         self.first_mirror_wall: float | None = None
         self.on_message: Callable[[str, object], None] | None = None
         sub = self._subscribe
@@ -99,24 +112,33 @@ class GraphClient:
         sub(JointState, "/demonstrator/joint_states", lambda m: self._on_joints(1, m), stream)
         self.motor_client = node.create_client(RequestGrasp, motor_service)
         self._RequestGrasp = RequestGrasp
-        self.abandoned: dict[int, str] = {}       # seq -> why cacla_motor gave it up
+        self.abandoned: dict[int, str] = {}  # seq -> why cacla_motor gave it up
         self._rosout = node.create_subscription(Log, "/rosout", self._on_log, 100)
-        self.diagnostics: dict[str, dict[str, str]] = {}      # node -> its latest values
-        self._diag_sub = node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
+        self.diagnostics: dict[str, dict[str, str]] = {}  # node -> its latest values
+        self._diag_sub = node.create_subscription(
+            DiagnosticArray, "/diagnostics", self._on_diagnostics, 100
+        )
 
     def _subscribe(self, msg_type, topic: str, callback, qos) -> None:
         self.subscriptions[topic] = self.node.create_subscription(msg_type, topic, callback, qos)
 
     def unmatched(self, topics=None) -> list[str]:
         """Topics (of ``topics``, default all) with no publisher matched to us yet."""
-        return [t for t, s in self.subscriptions.items()
-                if (topics is None or t in topics) and s.get_publisher_count() == 0]
+        return [
+            t
+            for t, s in self.subscriptions.items()
+            if (topics is None or t in topics) and s.get_publisher_count() == 0
+        ]
 
     def wait_connected(self, timeout: float, topics=None) -> list[str]:
         """Poll until every subscription (of ``topics``) has a publisher and the motor
         service is there; returns what is still missing."""
-        self.poll(lambda: not self.unmatched(topics) and self.motor_client.service_is_ready(), timeout)
-        return self.unmatched(topics) + ([] if self.motor_client.service_is_ready() else ["request_grasp service"])
+        self.poll(
+            lambda: not self.unmatched(topics) and self.motor_client.service_is_ready(), timeout
+        )
+        return self.unmatched(topics) + (
+            [] if self.motor_client.service_is_ready() else ["request_grasp service"]
+        )
 
     def wait_matched(self, nodes, timeout: float, also_reading=()) -> list[str]:
         """Poll the nodes' /diagnostics until ``nodes`` are matched among themselves both
@@ -137,6 +159,7 @@ class GraphClient:
         def missing() -> list[str]:
             offered = {p.topic_name: p.get_subscription_count() for p in publishers.values()}
             return unheard(self.diagnostics, nodes, offered, local)
+
         self.poll(lambda: not missing(), timeout)
         return missing()
 
@@ -223,21 +246,26 @@ class GraphClient:
     def wait_for_motor(self, timeout: float) -> bool:
         return self.poll(self.motor_client.service_is_ready, timeout)
 
-    def request(self, grasp: int, actor: int, perspective: int = 0, placement=None,
-                timeout: float = 10.0) -> int:
+    def request(
+        self, grasp: int, actor: int, perspective: int = 0, placement=None, timeout: float = 10.0
+    ) -> int:
         """Ask for one grasp; returns its sequence id. RuntimeError if refused or unanswered
         within ``timeout``. A motor node that has no joint states of the actor yet (just
         started) is asked again until then. ``placement``: (x, y, size tuple, yaw) in the
         actor's frame, or None for random."""
         deadline = time.monotonic() + timeout
-        req = self._RequestGrasp.Request(grasp=int(grasp), actor=int(actor), perspective=int(perspective))
+        req = self._RequestGrasp.Request(
+            grasp=int(grasp), actor=int(actor), perspective=int(perspective)
+        )
         if placement is not None:
             x, y, size, yaw = placement
             req.position.x, req.position.y, req.yaw = float(x), float(y), float(yaw)
             req.size = [float(v) for v in size]
         while True:
             if not self.wait_for_motor(deadline - time.monotonic()):
-                raise RuntimeError("no /cacla_motor/request_grasp service (is cacla_motor running?)")
+                raise RuntimeError(
+                    "no /cacla_motor/request_grasp service (is cacla_motor running?)"
+                )
             future = self.motor_client.call_async(req)
             if not self.poll(future.done, deadline - time.monotonic()):
                 raise RuntimeError("cacla_motor did not answer the grasp request")
@@ -248,14 +276,25 @@ class GraphClient:
                 raise RuntimeError(f"cacla_motor refused the grasp: {res.message}")
             self.poll(lambda: False, NOT_READY_RETRY_S)
 
-    def wait_done(self, seq: int, timeout: float, need: tuple[str, ...] = ("mirror",),
-                  recognitions: tuple[str, ...] = ()) -> Sequence | None:
+    def wait_done(
+        self,
+        seq: int,
+        timeout: float,
+        need: tuple[str, ...] = ("mirror",),
+        recognitions: tuple[str, ...] = (),
+    ) -> Sequence | None:
         """Wait until the sequence has its RESULT, the final codes of ``need`` and the final
         recognitions of ``recognitions``; the Sequence, or None on timeout or when
         cacla_motor abandoned the grasp (``abandoned[seq]`` says why)."""
+
         def done() -> bool:
             s = self.sequences.get(seq)
-            return (s is not None and s.result is not None and all(s.final(k) is not None for k in need)
-                    and all(s.final_recognition(r) is not None for r in recognitions))
+            return (
+                s is not None
+                and s.result is not None
+                and all(s.final(k) is not None for k in need)
+                and all(s.final_recognition(r) is not None for r in recognitions)
+            )
+
         self.poll(lambda: done() or seq in self.abandoned, timeout)
         return self.sequences[seq] if done() else None

@@ -1,6 +1,7 @@
 """Message introspection without ros2cli or rosidl_runtime_py (neither ships as a wheel):
 resolve a type string to its class, dump a message as ros2cli-style YAML, and choose a
 subscription QoS compatible with a topic's publishers."""
+
 from __future__ import annotations
 
 import array
@@ -12,7 +13,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-_TYPE_RE = re.compile(r"^(?P<pkg>[A-Za-z_][A-Za-z0-9_]*)/(?:(?P<kind>msg|srv|action)/)?(?P<name>[A-Z][A-Za-z0-9_]*)$")
+_TYPE_RE = re.compile(
+    r"^(?P<pkg>[A-Za-z_][A-Za-z0-9_]*)/(?:(?P<kind>msg|srv|action)/)?(?P<name>[A-Z][A-Za-z0-9_]*)$"
+)
 
 
 class UnknownTypeError(ValueError):
@@ -28,8 +31,10 @@ def import_type(type_name: str) -> type:
     try:
         module = importlib.import_module(f"{pkg}.{kind}")
     except ImportError:
-        raise UnknownTypeError(f"type '{type_name}': package '{pkg}' has no Python {kind} module "
-                               f"(is it built and installed?)") from None
+        raise UnknownTypeError(
+            f"type '{type_name}': package '{pkg}' has no Python {kind} module "
+            f"(is it built and installed?)"
+        ) from None
     try:
         return getattr(module, name)
     except AttributeError:
@@ -46,16 +51,19 @@ def _is_message(value: Any) -> bool:
     return hasattr(value, "get_fields_and_field_types")
 
 
-def message_to_data(msg: Any, truncate_length: int | None = 128, no_arr: bool = False,
-                    no_str: bool = False) -> Any:
+def message_to_data(
+    msg: Any, truncate_length: int | None = 128, no_arr: bool = False, no_str: bool = False
+) -> Any:
     """Plain dicts/lists/scalars for a message, as ros2cli's ``message_to_ordereddict``:
     sequences longer than ``truncate_length`` end in '...'; ``no_arr`` replaces sequences by
     a one-line description of their length."""
 
     def convert(value: Any, field_type: str = "") -> Any:
         if _is_message(value):
-            return {name: convert(getattr(value, name), ftype)
-                    for name, ftype in value.get_fields_and_field_types().items()}
+            return {
+                name: convert(getattr(value, name), ftype)
+                for name, ftype in value.get_fields_and_field_types().items()
+            }
         if isinstance(value, (list, tuple, array.array, np.ndarray, bytes)):
             items = value.tolist() if isinstance(value, np.ndarray) else list(value)
             if no_arr:
@@ -97,8 +105,14 @@ _Dumper.add_representer(float, _represent_float)
 
 def message_to_yaml(msg: Any, **kwargs: Any) -> str:
     """A YAML document for one message (without the '---' separator)."""
-    return yaml.dump(message_to_data(msg, **kwargs), Dumper=_Dumper, sort_keys=False,
-                     default_flow_style=False, width=2 ** 31, allow_unicode=True)
+    return yaml.dump(
+        message_to_data(msg, **kwargs),
+        Dumper=_Dumper,
+        sort_keys=False,
+        default_flow_style=False,
+        width=2**31,
+        allow_unicode=True,
+    )
 
 
 def _element_type(field_type: str) -> str | None:
@@ -106,7 +120,7 @@ def _element_type(field_type: str) -> str | None:
     the element's message type, or None for primitive elements."""
     inner = field_type
     if inner.startswith("sequence<"):
-        inner = inner[len("sequence<"):].rstrip(">").split(",")[0]
+        inner = inner[len("sequence<") :].rstrip(">").split(",")[0]
     inner = inner.split("[")[0]
     return inner if "/" in inner else None
 
@@ -140,5 +154,7 @@ def set_fields(msg: Any, values: Any, path: str = "") -> None:
                 value = items
             setattr(msg, name, value)
         except AssertionError as exc:  # the generated setters check types with assert
-            raise ValueError(f"{field_path}: {value!r} does not fit type {fields[name]}"
-                             + (f" ({exc})" if str(exc) else "")) from None
+            raise ValueError(
+                f"{field_path}: {value!r} does not fit type {fields[name]}"
+                + (f" ({exc})" if str(exc) else "")
+            ) from None

@@ -1,13 +1,14 @@
 """Start the node graph as separate processes and stop it again - the engine of
 ``mns up``, ``mns demo``, ``mns bench graph`` and the graph tests. Every child is stopped
 by its own PID; nothing else is touched."""
+
 from __future__ import annotations
 
 import os
 import subprocess
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 from ..nodes.graph import NodeSpec, command
 from .procs import stop
@@ -31,9 +32,14 @@ class GraphProcesses:
     """``start()`` every node of ``specs``, ``wait_ready()`` until each is in the ROS graph,
     ``check()`` for children that died, ``stop()`` them all (reverse order)."""
 
-    def __init__(self, specs: Sequence[NodeSpec], log_dir: str, params_file: str | None,
-                 overrides: Mapping[str, Mapping[str, object]] | None = None,
-                 env: Mapping[str, str] | None = None):
+    def __init__(
+        self,
+        specs: Sequence[NodeSpec],
+        log_dir: str,
+        params_file: str | None,
+        overrides: Mapping[str, Mapping[str, object]] | None = None,
+        env: Mapping[str, str] | None = None,
+    ):
         self.specs = tuple(specs)
         self.log_dir = log_dir
         self.params_file = params_file
@@ -50,8 +56,13 @@ class GraphProcesses:
         log_path = os.path.join(self.log_dir, f"{spec.name}.log")
         log = open(log_path, "a", buffering=1)
         env = dict(self.env, PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0")
-        proc = subprocess.Popen(command(spec, self.params_file, self.overrides.get(spec.name, {})),
-                                stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
+        proc = subprocess.Popen(
+            command(spec, self.params_file, self.overrides.get(spec.name, {})),
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            env=env,
+        )
         log.close()
         child = Child(spec, proc, log_path)
         self.children = [c for c in self.children if c.spec.name != spec.name] + [child]
@@ -107,8 +118,12 @@ def start_and_wait(graph: GraphProcesses, node, timeout: float) -> None:
     if dead:
         c = dead[0]
         last = c.tail(3).strip().splitlines()
-        raise GraphStartError(f"node {c.spec.name} exited with status {c.proc.returncode}: "
-                              f"{last[-1] if last else 'no output'} (log: {c.log_path})")
+        raise GraphStartError(
+            f"node {c.spec.name} exited with status {c.proc.returncode}: "
+            f"{last[-1] if last else 'no output'} (log: {c.log_path})"
+        )
     if missing:
-        raise GraphStartError(f"nodes not in the graph after {timeout:g} s: {', '.join(missing)} "
-                              f"(logs in {graph.log_dir})")
+        raise GraphStartError(
+            f"nodes not in the graph after {timeout:g} s: {', '.join(missing)} "
+            f"(logs in {graph.log_dir})"
+        )

@@ -14,6 +14,7 @@ the node started) can: each grows by one when the new process is matched.
 
 ``diagnostics`` everywhere here maps a node name to its latest /diagnostics values.
 """
+
 from __future__ import annotations
 
 INPUTS, OUTPUTS = "publishers", "subscribers"
@@ -22,7 +23,9 @@ INPUTS, OUTPUTS = "publishers", "subscribers"
 def _topics(values: dict[str, str], side: str) -> dict[str, int]:
     """topic -> current matched count, for one side of one node's values."""
     prefix = side + "/"
-    return {k[len(side):]: int(v) for k, v in values.items() if k.startswith(prefix) and v.isdigit()}
+    return {
+        k[len(side) :]: int(v) for k, v in values.items() if k.startswith(prefix) and v.isdigit()
+    }
 
 
 def unmatched(diagnostics: dict[str, dict[str, str]], nodes, also_reading=()) -> list[str]:
@@ -42,13 +45,17 @@ def unmatched(diagnostics: dict[str, dict[str, str]], nodes, also_reading=()) ->
             if count < want:
                 out.append(f"{n}: {topic} has {count} of {want} publishers")
         for topic, count in writes[n].items():
-            want = sum(topic in r for m, r in reads.items() if m != n) + list(also_reading).count(topic)
+            want = sum(topic in r for m, r in reads.items() if m != n) + list(also_reading).count(
+                topic
+            )
             if count < want:
                 out.append(f"{n}: {topic} has {count} of {want} subscribers")
     return out
 
 
-def unheard(diagnostics: dict[str, dict[str, str]], nodes, offered: dict[str, int], local_readers=()) -> list[str]:
+def unheard(
+    diagnostics: dict[str, dict[str, str]], nodes, offered: dict[str, int], local_readers=()
+) -> list[str]:
     """What keeps the caller's publishers from reaching every node of ``nodes`` that
     subscribes to their topics. ``offered``: topic -> the caller's publisher's current
     matched count, which must reach the subscribing nodes plus ``local_readers`` (the
@@ -69,7 +76,9 @@ def unheard(diagnostics: dict[str, dict[str, str]], nodes, offered: dict[str, in
     return out
 
 
-def not_rejoined(before: dict[str, dict[str, str]], now: dict[str, dict[str, str]], node: str) -> list[str]:
+def not_rejoined(
+    before: dict[str, dict[str, str]], now: dict[str, dict[str, str]], node: str
+) -> list[str]:
     """What is missing before ``node``, started again since the snapshot ``before``, is
     connected as its old process was: a new pid; each of its subscriptions and publishers
     matched as many times as the old one's were; and every other node that published to

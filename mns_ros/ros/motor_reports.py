@@ -6,6 +6,7 @@
   stop waiting and say why. Plain log text, so ``ros2 topic echo /rosout`` shows it as it is.
 - A request refused with NOT_READY (no joint states of the actor yet) is one a client may
   ask again: a motor node just started has not yet heard the simulator."""
+
 from __future__ import annotations
 
 import re

@@ -7,16 +7,33 @@ replayed bag would no longer reproduce the recorded mirror activity. A reliable 
 still serves best-effort subscribers (``ros2 topic echo`` adapts to either).
 Events and recognitions are reliable too. Map pictures are best effort: a dropped frame
 is harmless. Node status is latched (transient local, depth 1) for late joiners."""
+
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
-                    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-IMAGES = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
-                    reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
-STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STREAM = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=200,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+EVENTS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+IMAGES = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=5,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
+STATUS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 
 def watcher(profile: QoSProfile, depth: int = 1000) -> QoSProfile:
@@ -24,5 +41,9 @@ def watcher(profile: QoSProfile, depth: int = 1000) -> QoSProfile:
     graph client of ``mns demo`` and the tests): a reliable keep-last reader drops its
     oldest message when its queue is full, and such a process can be starved of CPU for a
     moment while the graph bursts (a late START releases a whole sequence at once)."""
-    return QoSProfile(history=profile.history, depth=depth, reliability=profile.reliability,
-                      durability=profile.durability)
+    return QoSProfile(
+        history=profile.history,
+        depth=depth,
+        reliability=profile.reliability,
+        durability=profile.durability,
+    )

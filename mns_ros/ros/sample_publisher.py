@@ -1,6 +1,7 @@
 """A process that publishes :func:`sample_message` of one type on one topic until it is
 stopped: ``python -m mns_ros.ros.sample_publisher TYPE TOPIC [RATE_HZ]``. Used by
 ``mns check`` and the tests as the 'other process' of a cross-process round trip."""
+
 from __future__ import annotations
 
 import sys
@@ -8,11 +9,11 @@ import sys
 
 def main(argv: list[str]) -> int:
     import rclpy
-    from .spin import spin_until_stopped
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     from .introspect import import_type
     from .samples import sample_message
+    from .spin import spin_until_stopped
 
     type_name, topic = argv[0], argv[1]
     rate = float(argv[2]) if len(argv) > 2 else 20.0

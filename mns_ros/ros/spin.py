@@ -1,5 +1,6 @@
 """The end of every executable's ``main``: spin one node until Ctrl-C or SIGTERM, then
 free its DDS entities before the context goes."""
+
 from __future__ import annotations
 
 import rclpy

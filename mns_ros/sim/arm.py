@@ -7,6 +7,7 @@ the sum of its two phalanges, pinky the sum of three, hand_finger three times th
 MuJoCo's servos act on the first joint of each group, in joint units, and the conversion
 is a fixed vector of factors.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -22,9 +23,9 @@ ACTORS = ("self", "other")
 @dataclass
 class ObjectState:
     grasp: str
-    position: np.ndarray      # (3,) m, centre, world (root) frame
-    quat: np.ndarray          # (4,) w x y z
-    size: np.ndarray          # geom size as MuJoCo holds it (m)
+    position: np.ndarray  # (3,) m, centre, world (root) frame
+    quat: np.ndarray  # (4,) w x y z
+    size: np.ndarray  # geom size as MuJoCo holds it (m)
 
 
 class _ActorIds:
@@ -32,17 +33,27 @@ class _ActorIds:
 
     def __init__(self, m, prefix: str):
         import mujoco
+
         self.prefix = prefix
         J = mujoco.mjtObj.mjOBJ_JOINT
-        self.driven = np.array([mujoco.mj_name2id(m, J, mdl.driven_joint(prefix, k))
-                                for k in range(kin.N_MOTORS)])
+        self.driven = np.array(
+            [mujoco.mj_name2id(m, J, mdl.driven_joint(prefix, k)) for k in range(kin.N_MOTORS)]
+        )
         self.driven_qpos = m.jnt_qposadr[self.driven]
         self.driven_dof = m.jnt_dofadr[self.driven]
         self.factor = np.array([mdl.motor_factor(k) for k in range(kin.N_MOTORS)])
-        self.actuators = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR,
-                                                     f"{prefix}{n}") for n in kin.JOINT_NAMES])
-        self.tips = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{prefix}{f}_tip")
-                              for f in kin.TIP_FINGERS])
+        self.actuators = np.array(
+            [
+                mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{prefix}{n}")
+                for n in kin.JOINT_NAMES
+            ]
+        )
+        self.tips = np.array(
+            [
+                mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{prefix}{f}_tip")
+                for f in kin.TIP_FINGERS
+            ]
+        )
         # every robot joint with (qpos address, dof address, motor, factor): to set a
         # posture by hand
         rows = [(int(self.driven[k]), k, 1.0) for k in range(kin.N_ARM)]
@@ -62,18 +73,22 @@ class _ActorIds:
             body = m.body(int(m.geom_bodyid[g])).name
             if not body.startswith(prefix) or (not prefix and body.startswith("other_")):
                 continue
-            rest = body[len(prefix):]
+            rest = body[len(prefix) :]
             if rest == "hand":
                 self.geom_part[g] = 4
             for finger, k in parts.items():
-                if rest.startswith(finger) and rest[len(finger):].isdigit():
+                if rest.startswith(finger) and rest[len(finger) :].isdigit():
                     self.geom_part[g] = k
         self.objects = {}
         for grasp, body in mdl.OBJECT_BODIES.items():
             bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{prefix}{body}")
             jid = m.body_jntadr[bid]
-            self.objects[grasp] = dict(body=bid, geom=int(m.body_geomadr[bid]),
-                                       qpos=int(m.jnt_qposadr[jid]), dof=int(m.jnt_dofadr[jid]))
+            self.objects[grasp] = dict(
+                body=bid,
+                geom=int(m.body_geomadr[bid]),
+                qpos=int(m.jnt_qposadr[jid]),
+                dof=int(m.jnt_dofadr[jid]),
+            )
 
 
 class ArmSim:
@@ -83,6 +98,7 @@ class ArmSim:
 
     def __init__(self, demonstrator: bool = False, substeps: int = 40):
         import mujoco
+
         if substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {substeps}")
         self._mj = mujoco
@@ -94,12 +110,21 @@ class ArmSim:
         if demonstrator:
             self.ids["other"] = _ActorIds(self.model, "other_")
             self._other_mocap = self.model.body_mocapid[self.model.body("other_base").id]
-        self._nominal = {g: self.model.geom_size[ids["geom"]].copy()
-                         for g, ids in self.ids["self"].objects.items()}
-        self._density = {g: self.model.body_mass[ids["body"]] / self._volume(g, self._nominal[g])
-                         for g, ids in self.ids["self"].objects.items()}
-        self._park = {a: {g: self.data.qpos[ids["qpos"]:ids["qpos"] + 7].copy()
-                          for g, ids in self.ids[a].objects.items()} for a in self.ids}
+        self._nominal = {
+            g: self.model.geom_size[ids["geom"]].copy()
+            for g, ids in self.ids["self"].objects.items()
+        }
+        self._density = {
+            g: self.model.body_mass[ids["body"]] / self._volume(g, self._nominal[g])
+            for g, ids in self.ids["self"].objects.items()
+        }
+        self._park = {
+            a: {
+                g: self.data.qpos[ids["qpos"] : ids["qpos"] + 7].copy()
+                for g, ids in self.ids[a].objects.items()
+            }
+            for a in self.ids
+        }
         self._renderers: dict[tuple[int, int], object] = {}
         self.active: dict[str, str | None] = {a: None for a in self.ids}
         self.perspective = 0.0
@@ -150,7 +175,9 @@ class ArmSim:
         """Servo targets for the 16 motors (radians, clipped to the joint ranges)."""
         q = self._check_q(q)
         ids = self.ids[self._actor(actor)]
-        self.data.ctrl[ids.actuators] = np.clip(q, kin.JOINT_RANGE[:, 0], kin.JOINT_RANGE[:, 1]) * ids.factor
+        self.data.ctrl[ids.actuators] = (
+            np.clip(q, kin.JOINT_RANGE[:, 0], kin.JOINT_RANGE[:, 1]) * ids.factor
+        )
 
     def targets(self, actor: str = "self") -> np.ndarray:
         ids = self.ids[self._actor(actor)]
@@ -192,7 +219,7 @@ class ArmSim:
         o = self.ids[actor].objects[grasp]
         g, b = o["geom"], o["body"]
         full = self._nominal[grasp].copy()
-        full[:len(size)] = size
+        full[: len(size)] = size
         m.geom_size[g] = full
         if grasp == "power":
             r, h = full[0], full[1]
@@ -205,8 +232,11 @@ class ArmSim:
             m.geom_aabb[g, 3:] = full
             mass = self._density[grasp] * self._volume(grasp, full)
             a, bb, c = 2 * full
-            m.body_inertia[b] = (mass * (bb * bb + c * c) / 12, mass * (a * a + c * c) / 12,
-                                 mass * (a * a + bb * bb) / 12)
+            m.body_inertia[b] = (
+                mass * (bb * bb + c * c) / 12,
+                mass * (a * a + c * c) / 12,
+                mass * (a * a + bb * bb) / 12,
+            )
         else:
             r = full[0]
             m.geom_rbound[g] = r
@@ -219,8 +249,15 @@ class ArmSim:
         """mj_setConst after a mass change; it works at qpos0 in our MjData, so the state
         is kept aside and put back."""
         d = self.data
-        keep = (d.qpos.copy(), d.qvel.copy(), d.ctrl.copy(), d.mocap_pos.copy(),
-                d.mocap_quat.copy(), d.time, d.act.copy())
+        keep = (
+            d.qpos.copy(),
+            d.qvel.copy(),
+            d.ctrl.copy(),
+            d.mocap_pos.copy(),
+            d.mocap_quat.copy(),
+            d.time,
+            d.act.copy(),
+        )
         self._mj.mj_setConst(self.model, d)
         d.qpos[:], d.qvel[:], d.ctrl[:], d.mocap_pos[:], d.mocap_quat[:] = keep[:5]
         d.time = keep[5]
@@ -229,37 +266,45 @@ class ArmSim:
     def _park_object(self, actor: str, grasp: str) -> None:
         o = self.ids[actor].objects[grasp]
         self._resize(actor, grasp, self._nominal[grasp])
-        self.data.qpos[o["qpos"]:o["qpos"] + 7] = self._park[actor][grasp]
-        self.data.qvel[o["dof"]:o["dof"] + 6] = 0.0
+        self.data.qpos[o["qpos"] : o["qpos"] + 7] = self._park[actor][grasp]
+        self.data.qvel[o["dof"] : o["dof"] + 6] = 0.0
 
-    def place_object(self, grasp: str, position_xy, size, yaw: float = 0.0,
-                     actor: str = "self") -> ObjectState:
+    def place_object(
+        self, grasp: str, position_xy, size, yaw: float = 0.0, actor: str = "self"
+    ) -> ObjectState:
         """Put the object of ``grasp`` upright on the table at ``position_xy`` (m, in the
         actor's own root frame) with ``size`` (can: radius, half height; card: half
         width, half thickness, half height; ball: radius) and heading ``yaw`` (rad); the
         actor's other objects go back to the shelf."""
         from ..data.dataset import grasp_index
+
         grasp_index(grasp)
         actor = self._actor(actor)
         size = np.asarray(size, dtype=float).ravel()
         need = {"power": 2, "side": 3, "precision": 1}[grasp]
         if size.shape != (need,) or not (np.isfinite(size).all() and (size > 0).all()):
-            raise ValueError(f"size for {grasp} must be {need} positive numbers, got {size.tolist()}")
+            raise ValueError(
+                f"size for {grasp} must be {need} positive numbers, got {size.tolist()}"
+            )
         for g in self.ids[actor].objects:
             if g != grasp:
                 self._park_object(actor, g)
         self._resize(actor, grasp, size)
         self._set_const()
-        half_height = {"power": size[1] if need == 2 else 0, "side": size[-1], "precision": size[0]}[grasp]
+        half_height = {
+            "power": size[1] if need == 2 else 0,
+            "side": size[-1],
+            "precision": size[0],
+        }[grasp]
         p_local = np.array([position_xy[0], position_xy[1], mdl.TABLE_TOP + half_height + 1e-4])
         H = self.actor_frame(actor)
         p = H[:3, :3] @ p_local + H[:3, 3]
         yaw_world = yaw + (np.radians(self.perspective) if actor == "other" else 0.0)
         quat = np.array([np.cos(yaw_world / 2), 0.0, 0.0, np.sin(yaw_world / 2)])
         o = self.ids[actor].objects[grasp]
-        self.data.qpos[o["qpos"]:o["qpos"] + 3] = p
-        self.data.qpos[o["qpos"] + 3:o["qpos"] + 7] = quat
-        self.data.qvel[o["dof"]:o["dof"] + 6] = 0.0
+        self.data.qpos[o["qpos"] : o["qpos"] + 3] = p
+        self.data.qpos[o["qpos"] + 3 : o["qpos"] + 7] = quat
+        self.data.qvel[o["dof"] : o["dof"] + 6] = 0.0
         self.active[actor] = grasp
         self._mj.mj_forward(self.model, self.data)
         return self.object_state(actor)
@@ -271,8 +316,10 @@ class ArmSim:
         if grasp is None:
             return None
         o = self.ids[actor].objects[grasp]
-        q = self.data.qpos[o["qpos"]:o["qpos"] + 7]
-        return ObjectState(grasp, q[:3].copy(), q[3:].copy(), self.model.geom_size[o["geom"]].copy())
+        q = self.data.qpos[o["qpos"] : o["qpos"] + 7]
+        return ObjectState(
+            grasp, q[:3].copy(), q[3:].copy(), self.model.geom_size[o["geom"]].copy()
+        )
 
     def object_in_actor_frame(self, actor: str = "self") -> tuple[np.ndarray, np.ndarray]:
         """(position (3,), rotation (3, 3)) of the active object in the actor's root frame."""
@@ -333,7 +380,9 @@ class ArmSim:
         if self._actor(actor) == "other":
             a = np.radians(self.perspective)
             c = workspace_axis()
-            R = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+            R = np.array(
+                [[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]]
+            )
             H[:3, :3] = R
             H[:3, 3] = np.array([c[0], c[1], 0.0]) - R @ np.array([c[0], c[1], 0.0])
         return H
@@ -350,7 +399,9 @@ class ArmSim:
         self.data.mocap_quat[self._other_mocap] = (np.cos(a / 2), 0.0, 0.0, np.sin(a / 2))
 
     # --- pictures -----------------------------------------------------------------------
-    def render(self, camera: str = "eye", width: int = mdl.IMAGE_W, height: int = mdl.IMAGE_H) -> np.ndarray:
+    def render(
+        self, camera: str = "eye", width: int = mdl.IMAGE_W, height: int = mdl.IMAGE_H
+    ) -> np.ndarray:
         """(H, W, 3) uint8 picture; the renderer (and its GL context) is made on first use."""
         key = (width, height)
         if key not in self._renderers:
@@ -374,7 +425,9 @@ class ArmSim:
     def _check_q(q) -> np.ndarray:
         q = np.asarray(q, dtype=float).ravel()
         if q.shape != (kin.N_MOTORS,) or not np.isfinite(q).all():
-            raise ValueError(f"joint vector must be {kin.N_MOTORS} finite numbers (radians), got shape {q.shape}")
+            raise ValueError(
+                f"joint vector must be {kin.N_MOTORS} finite numbers (radians), got shape {q.shape}"
+            )
         return q
 
 
@@ -382,4 +435,5 @@ def workspace_axis() -> np.ndarray:
     """(x, y) of the vertical axis the perspectives turn about: the centre of the object
     placement range."""
     from .tasks import WORKSPACE_CENTRE
+
     return np.asarray(WORKSPACE_CENTRE, dtype=float)

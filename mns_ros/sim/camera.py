@@ -15,6 +15,7 @@ JOINT_NAMES order, then the thumb, index, middle and ring fingertips). Rescaling
 [-1, 1] is per value over a fixed ``retina_range`` (40 x (lo, hi) pixels), stored with
 the dataset so that a live camera node applies the very same map.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -30,24 +31,30 @@ N_RETINA = 2 * N_KEYPOINTS
 
 @dataclass(frozen=True)
 class PinholeCamera:
-    position: np.ndarray        # (3,) world
-    rotation: np.ndarray        # (3, 3) MuJoCo camera frame: x right, y up, z backward
+    position: np.ndarray  # (3,) world
+    rotation: np.ndarray  # (3, 3) MuJoCo camera frame: x right, y up, z backward
     fovy_deg: float = mdl.FOVY_DEG
     width: int = mdl.IMAGE_W
     height: int = mdl.IMAGE_H
 
     @classmethod
-    def eye(cls) -> "PinholeCamera":
+    def eye(cls) -> PinholeCamera:
         """The scene's right-eye camera, from the same pose the MJCF camera is built from."""
         H = mdl.eye_pose()
         return cls(H[:3, 3].copy(), H[:3, :3] @ np.diag([1.0, -1.0, -1.0]))
 
     @classmethod
-    def from_mujoco(cls, model, data, name: str = "eye", width: int = mdl.IMAGE_W,
-                    height: int = mdl.IMAGE_H) -> "PinholeCamera":
+    def from_mujoco(
+        cls, model, data, name: str = "eye", width: int = mdl.IMAGE_W, height: int = mdl.IMAGE_H
+    ) -> PinholeCamera:
         cid = model.camera(name).id
-        return cls(data.cam_xpos[cid].copy(), data.cam_xmat[cid].reshape(3, 3).copy(),
-                   float(model.cam_fovy[cid]), width, height)
+        return cls(
+            data.cam_xpos[cid].copy(),
+            data.cam_xmat[cid].reshape(3, 3).copy(),
+            float(model.cam_fovy[cid]),
+            width,
+            height,
+        )
 
     @property
     def focal(self) -> float:
@@ -60,7 +67,9 @@ class PinholeCamera:
         if (z <= 1e-6).any():
             raise ValueError("a keypoint is at or behind the eye's image plane")
         f = self.focal
-        return np.stack([0.5 * self.width + f * p[..., 0] / z, 0.5 * self.height - f * p[..., 1] / z], axis=-1)
+        return np.stack(
+            [0.5 * self.width + f * p[..., 0] / z, 0.5 * self.height - f * p[..., 1] / z], axis=-1
+        )
 
     def retina(self, keypoints: np.ndarray) -> np.ndarray:
         """(..., 20, 3) keypoints -> (..., 40) pixels, (u, v) interleaved."""
@@ -71,12 +80,12 @@ class PinholeCamera:
         return uv.reshape(uv.shape[:-2] + (N_RETINA,))
 
 
-def rotate_about_workspace(points: np.ndarray, degrees: float,
-                           axis_xy=None) -> np.ndarray:
+def rotate_about_workspace(points: np.ndarray, degrees: float, axis_xy=None) -> np.ndarray:
     """Turn (..., 3) world points by ``degrees`` about the vertical axis through the
     workspace centre (counter-clockwise seen from above): the thesis's way of making the
     90, 180 and 270 deg perspectives from the robot's own (0 deg) trajectories."""
     from .tasks import WORKSPACE_CENTRE
+
     c = np.array([*(WORKSPACE_CENTRE if axis_xy is None else axis_xy), 0.0])
     a = np.radians(degrees)
     R = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
@@ -93,5 +102,3 @@ def retina_range(pixels: np.ndarray, margin: float = 0.05, min_span: float = 4.0
     mid = 0.5 * (lo + hi)
     half = 0.5 * span * (1.0 + 2.0 * margin)
     return np.stack([mid - half, mid + half], axis=1)
-
-

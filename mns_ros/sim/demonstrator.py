@@ -11,6 +11,7 @@ the other perspectives (turn the self trajectory, then project). ``compare_with_
 measures how well the two agree (differences come only from floating point and the
 joint solver seeing two bodies at once).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -24,11 +25,19 @@ def demonstrate(sim: ArmSim, policy, placement, perspective: float, start=None):
     the robot rests at home; returns its GraspRecord and its keypoints in the world."""
     from ..motor.episode import run_grasp
     from ..motor.executive import HOME
+
     sim.perspective = float(perspective)
     sim.reset(HOME)
     world = []
-    rec = run_grasp(sim, policy, placement, actor="other", reset=False, start=start,
-                    on_step=lambda phase, s: world.append(s.keypoints("other")))
+    rec = run_grasp(
+        sim,
+        policy,
+        placement,
+        actor="other",
+        reset=False,
+        start=start,
+        on_step=lambda phase, s: world.append(s.keypoints("other")),
+    )
     return rec, np.array(world)
 
 
@@ -38,21 +47,32 @@ def compare_with_rotation(policy, placement, perspectives=(0, 90, 180, 270), sta
     the demonstrator's view and the thesis's turned-and-projected self trajectory."""
     from ..motor.episode import run_grasp
     from ..motor.executive import HOME
+
     sim = ArmSim(demonstrator=True)
     eye = cam.PinholeCamera.eye()
     sim.perspective = 0.0
     sim.reset(HOME)
     mine = []
-    run_grasp(sim, policy, placement, actor="self", reset=False, start=start,
-              on_step=lambda phase, s: mine.append(s.keypoints("self")))
+    run_grasp(
+        sim,
+        policy,
+        placement,
+        actor="self",
+        reset=False,
+        start=start,
+        on_step=lambda phase, s: mine.append(s.keypoints("self")),
+    )
     mine = np.array(mine)
     out = {}
     for p in perspectives:
         _, theirs = demonstrate(sim, policy, placement, p, start=start)
         n = min(len(mine), len(theirs))
         turned = cam.rotate_about_workspace(mine[:n], p)
-        out[p] = dict(steps_self=len(mine), steps_other=len(theirs),
-                      keypoint_m=float(np.abs(theirs[:n] - turned).max()),
-                      retina_px=float(np.abs(eye.retina(theirs[:n]) - eye.retina(turned)).max()))
+        out[p] = dict(
+            steps_self=len(mine),
+            steps_other=len(theirs),
+            keypoint_m=float(np.abs(theirs[:n] - turned).max()),
+            retina_px=float(np.abs(eye.retina(theirs[:n]) - eye.retina(turned)).max()),
+        )
     sim.close()
     return out

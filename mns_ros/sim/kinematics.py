@@ -14,6 +14,7 @@ The 16 motors (iCub right arm part, joints 0-15) and the joints of each finger c
 hand_finger (7) spreads index, ring and little by 1/3 each; a distal motor bends its two
 distal phalanges by 1/2 each; pinky (15) bends the six ring and little phalanges by 1/3.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -21,9 +22,21 @@ import numpy as np
 DEG = np.pi / 180.0
 
 JOINT_NAMES = (
-    "shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_prosup",
-    "wrist_pitch", "wrist_yaw", "hand_finger", "thumb_oppose", "thumb_proximal",
-    "thumb_distal", "index_proximal", "index_distal", "middle_proximal", "middle_distal",
+    "shoulder_pitch",
+    "shoulder_roll",
+    "shoulder_yaw",
+    "elbow",
+    "wrist_prosup",
+    "wrist_pitch",
+    "wrist_yaw",
+    "hand_finger",
+    "thumb_oppose",
+    "thumb_proximal",
+    "thumb_distal",
+    "index_proximal",
+    "index_distal",
+    "middle_proximal",
+    "middle_distal",
     "pinky",
 )
 N_MOTORS = len(JOINT_NAMES)
@@ -31,40 +44,62 @@ N_ARM = 7
 
 # Motor ranges in radians. Arm: iKin limits (right_v2); hand: the iCub simulator
 # (Sim_right_arm.ini), in motor units (a distal motor spans both of its phalanges).
-JOINT_RANGE = np.array([
-    (-95.5, 5.0), (0.0, 160.8), (-37.0, 100.0), (5.5, 106.0), (-50.0, 50.0),
-    (-65.0, 10.0), (-25.0, 25.0),
-    (0.0, 60.0), (10.0, 90.0), (0.0, 90.0), (0.0, 90.0), (0.0, 90.0), (0.0, 90.0),
-    (0.0, 90.0), (0.0, 90.0), (0.0, 115.0),
-]) * DEG
+JOINT_RANGE = (
+    np.array(
+        [
+            (-95.5, 5.0),
+            (0.0, 160.8),
+            (-37.0, 100.0),
+            (5.5, 106.0),
+            (-50.0, 50.0),
+            (-65.0, 10.0),
+            (-25.0, 25.0),
+            (0.0, 60.0),
+            (10.0, 90.0),
+            (0.0, 90.0),
+            (0.0, 90.0),
+            (0.0, 90.0),
+            (0.0, 90.0),
+            (0.0, 90.0),
+            (0.0, 90.0),
+            (0.0, 115.0),
+        ]
+    )
+    * DEG
+)
 # iKin's thumb opposition link is bounded 10..90 deg; the simulator file says 0..90. We
 # keep iKin's lower bound: below 10 deg the thumb lies inside the palm box.
 
 # Root -> DH frame 0 (iCubArm / iCubEye, version < 3).
-H0_ROOT = np.array([[0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [1.0, 0.0, 0.0, 0.0],
-                    [0.0, 0.0, 0.0, 1.0]])
+H0_ROOT = np.array(
+    [[0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+)
 # (A, D, alpha, offset), torso held at 0 as seen by the right arm.
-TORSO_DH = ((0.032, 0.0, np.pi / 2, 0.0), (0.0, -0.0055, np.pi / 2, -np.pi / 2),
-            (-0.0233647, -0.1433, np.pi / 2, -105.0 * DEG))
+TORSO_DH = (
+    (0.032, 0.0, np.pi / 2, 0.0),
+    (0.0, -0.0055, np.pi / 2, -np.pi / 2),
+    (-0.0233647, -0.1433, np.pi / 2, -105.0 * DEG),
+)
 ARM_DH = (
-    (0.0, -0.10774, np.pi / 2, -np.pi / 2),      # shoulder pitch
-    (0.0, 0.0, -np.pi / 2, -np.pi / 2),          # shoulder roll
+    (0.0, -0.10774, np.pi / 2, -np.pi / 2),  # shoulder pitch
+    (0.0, 0.0, -np.pi / 2, -np.pi / 2),  # shoulder roll
     (-0.015, -0.15228, -np.pi / 2, -105.0 * DEG),  # shoulder yaw
-    (0.015, 0.0, np.pi / 2, 0.0),                # elbow
-    (0.0, -0.1413, np.pi / 2, -np.pi / 2),       # wrist prosup
-    (0.0, 0.0, np.pi / 2, np.pi / 2),            # wrist pitch
-    (0.0625, 0.02598, 0.0, np.pi),               # wrist yaw -> hand frame
+    (0.015, 0.0, np.pi / 2, 0.0),  # elbow
+    (0.0, -0.1413, np.pi / 2, -np.pi / 2),  # wrist prosup
+    (0.0, 0.0, np.pi / 2, np.pi / 2),  # wrist pitch
+    (0.0625, 0.02598, 0.0, np.pi),  # wrist yaw -> hand frame
 )
 # Right eye: torso links 0-1 as above, then the neck base, neck pitch, roll, yaw, eye
 # tilt, eye pan.
 EYE_DH = (
-    (0.032, 0.0, np.pi / 2, 0.0), (0.0, -0.0055, np.pi / 2, -np.pi / 2),
+    (0.032, 0.0, np.pi / 2, 0.0),
+    (0.0, -0.0055, np.pi / 2, -np.pi / 2),
     (0.0, -0.2233, -np.pi / 2, -np.pi / 2),
-    (0.0095, 0.0, np.pi / 2, np.pi / 2),    # neck pitch
-    (0.0, 0.0, -np.pi / 2, -np.pi / 2),     # neck roll
+    (0.0095, 0.0, np.pi / 2, np.pi / 2),  # neck pitch
+    (0.0, 0.0, -np.pi / 2, -np.pi / 2),  # neck roll
     (-0.0509, 0.08205, -np.pi / 2, np.pi / 2),  # neck yaw
-    (0.0, 0.034, -np.pi / 2, 0.0),          # eye tilt
-    (0.0, 0.0, np.pi / 2, -np.pi / 2),      # eye pan
+    (0.0, 0.034, -np.pi / 2, 0.0),  # eye tilt
+    (0.0, 0.0, np.pi / 2, -np.pi / 2),  # eye pan
 )
 
 
@@ -76,44 +111,92 @@ def _h(rows) -> np.ndarray:
 # (A, D, alpha, offset), and for each link the motor that drives it and the factor.
 FINGERS = {
     "thumb": dict(
-        H0=_h([[0.478469, 0.063689, -0.875792, -0.024029759],
-               [-0.878095, 0.039246, -0.476873, -0.01193433],
-               [0.004, 0.997198, 0.074703, -0.00168926]]),
-        links=((0.0, 0.0, -np.pi / 2, 0.0), (0.0210, 0.0056, 0.0, 0.0),
-               (0.0260, 0.0, 0.0, 0.0), (0.0220, 0.0, 0.0, 0.0), (0.0168, 0.0, -np.pi / 2, 0.0)),
-        drive=((8, 1.0), (None, 0.0), (9, 1.0), (10, 0.5), (10, 0.5))),
+        H0=_h(
+            [
+                [0.478469, 0.063689, -0.875792, -0.024029759],
+                [-0.878095, 0.039246, -0.476873, -0.01193433],
+                [0.004, 0.997198, 0.074703, -0.00168926],
+            ]
+        ),
+        links=(
+            (0.0, 0.0, -np.pi / 2, 0.0),
+            (0.0210, 0.0056, 0.0, 0.0),
+            (0.0260, 0.0, 0.0, 0.0),
+            (0.0220, 0.0, 0.0, 0.0),
+            (0.0168, 0.0, -np.pi / 2, 0.0),
+        ),
+        drive=((8, 1.0), (None, 0.0), (9, 1.0), (10, 0.5), (10, 0.5)),
+    ),
     "index": dict(
-        H0=_h([[0.898138, 0.439714, 0.0, 0.00245549],
-               [-0.43804, 0.89472, 0.087156, -0.025320433],
-               [0.038324, -0.078278, 0.996195, -0.010973325]]),
-        links=((0.0148, 0.0, np.pi / 2, 0.0), (0.0259, 0.0, 0.0, 0.0),
-               (0.0220, 0.0, 0.0, 0.0), (0.0168, 0.0, -np.pi / 2, 0.0)),
-        drive=((7, 1 / 3), (11, 1.0), (12, 0.5), (12, 0.5))),
+        H0=_h(
+            [
+                [0.898138, 0.439714, 0.0, 0.00245549],
+                [-0.43804, 0.89472, 0.087156, -0.025320433],
+                [0.038324, -0.078278, 0.996195, -0.010973325],
+            ]
+        ),
+        links=(
+            (0.0148, 0.0, np.pi / 2, 0.0),
+            (0.0259, 0.0, 0.0, 0.0),
+            (0.0220, 0.0, 0.0, 0.0),
+            (0.0168, 0.0, -np.pi / 2, 0.0),
+        ),
+        drive=((7, 1 / 3), (11, 1.0), (12, 0.5), (12, 0.5)),
+    ),
     "middle": dict(
         H0=_h([[1.0, 0.0, 0.0, 0.0178], [0.0, 0.0, -1.0, -0.00830233], [0.0, 1.0, 0.0, -0.0118]]),
         links=((0.0285, 0.0, 0.0, 0.0), (0.0240, 0.0, 0.0, 0.0), (0.0168, 0.0, -np.pi / 2, 0.0)),
-        drive=((13, 1.0), (14, 0.5), (14, 0.5))),
+        drive=((13, 1.0), (14, 0.5), (14, 0.5)),
+    ),
     "ring": dict(
-        H0=_h([[0.9998, 0.0192, 0.0, 0.001569230], [0.0191, -0.9960, 0.0872, 0.007158757],
-               [0.0017, -0.0871, -0.9962, -0.011458935]]),
-        links=((0.0148, 0.0, -np.pi / 2, -20.0 * DEG), (0.0259, 0.0, 0.0, 0.0),
-               (0.0220, 0.0, 0.0, 0.0), (0.0168, 0.0, -np.pi / 2, 0.0)),
-        drive=((7, 1 / 3), (15, 1 / 3), (15, 1 / 3), (15, 1 / 3))),
+        H0=_h(
+            [
+                [0.9998, 0.0192, 0.0, 0.001569230],
+                [0.0191, -0.9960, 0.0872, 0.007158757],
+                [0.0017, -0.0871, -0.9962, -0.011458935],
+            ]
+        ),
+        links=(
+            (0.0148, 0.0, -np.pi / 2, -20.0 * DEG),
+            (0.0259, 0.0, 0.0, 0.0),
+            (0.0220, 0.0, 0.0, 0.0),
+            (0.0168, 0.0, -np.pi / 2, 0.0),
+        ),
+        drive=((7, 1 / 3), (15, 1 / 3), (15, 1 / 3), (15, 1 / 3)),
+    ),
     "little": dict(
-        H0=_h([[0.9998, 0.0192, 0.0, -0.00042147], [0.0191, -0.9960, 0.0872, 0.0232755],
-               [0.0017, -0.0871, -0.9962, -0.00956329]]),
-        links=((0.0148, 0.0, -np.pi / 2, -20.0 * DEG), (0.0219, 0.0, 0.0, 0.0),
-               (0.0190, 0.0, 0.0, 0.0), (0.0168, 0.0, -np.pi / 2, 0.0)),
-        drive=((7, 1 / 3), (15, 1 / 3), (15, 1 / 3), (15, 1 / 3))),
+        H0=_h(
+            [
+                [0.9998, 0.0192, 0.0, -0.00042147],
+                [0.0191, -0.9960, 0.0872, 0.0232755],
+                [0.0017, -0.0871, -0.9962, -0.00956329],
+            ]
+        ),
+        links=(
+            (0.0148, 0.0, -np.pi / 2, -20.0 * DEG),
+            (0.0219, 0.0, 0.0, 0.0),
+            (0.0190, 0.0, 0.0, 0.0),
+            (0.0168, 0.0, -np.pi / 2, 0.0),
+        ),
+        drive=((7, 1 / 3), (15, 1 / 3), (15, 1 / 3), (15, 1 / 3)),
+    ),
 }
 FINGER_ORDER = ("thumb", "index", "middle", "ring", "little")
 # The four fingertips among the 20 keypoints (thesis 5.1.1: "four finger tips").
 TIP_FINGERS = ("thumb", "index", "middle", "ring")
 # For the hand motors, the keypoint is the anchor of the first chain joint each motor
 # drives (in FINGER_ORDER): motor -> (finger, link index).
-MOTOR_ANCHOR = {7: ("index", 0), 8: ("thumb", 0), 9: ("thumb", 2), 10: ("thumb", 3),
-                11: ("index", 1), 12: ("index", 2), 13: ("middle", 0), 14: ("middle", 1),
-                15: ("ring", 1)}
+MOTOR_ANCHOR = {
+    7: ("index", 0),
+    8: ("thumb", 0),
+    9: ("thumb", 2),
+    10: ("thumb", 3),
+    11: ("index", 1),
+    12: ("index", 2),
+    13: ("middle", 0),
+    14: ("middle", 1),
+    15: ("ring", 1),
+}
 
 
 def dh(a: float, d: float, alpha: float, theta: np.ndarray) -> np.ndarray:
@@ -143,7 +226,7 @@ def _fixed(H0: np.ndarray, links) -> np.ndarray:
     return chain(H0, links, np.zeros(len(links)))[-1]
 
 
-ARM_BASE = _fixed(H0_ROOT, TORSO_DH)   # root -> the frame whose z is the shoulder pitch axis
+ARM_BASE = _fixed(H0_ROOT, TORSO_DH)  # root -> the frame whose z is the shoulder pitch axis
 
 
 def arm_frames(q_arm: np.ndarray) -> np.ndarray:
@@ -160,8 +243,10 @@ def hand_pose(q_arm: np.ndarray) -> np.ndarray:
 def finger_joint_angles(q: np.ndarray, finger: str) -> np.ndarray:
     """Chain joint angles of one finger from the 16 motor angles (iCubFinger::getChainJoints)."""
     q = np.asarray(q, dtype=float)
-    cols = [q[..., m] * f if m is not None else np.zeros(q.shape[:-1])
-            for m, f in FINGERS[finger]["drive"]]
+    cols = [
+        q[..., m] * f if m is not None else np.zeros(q.shape[:-1])
+        for m, f in FINGERS[finger]["drive"]
+    ]
     return np.stack(cols, axis=-1)
 
 
@@ -205,8 +290,10 @@ def rotation_error(R: np.ndarray, R_target: np.ndarray) -> np.ndarray:
     """Rotation vector (..., 3) of R_target R^T (root frame): the turn that would bring R
     onto R_target. Its norm is the angle between them."""
     E = R_target @ np.swapaxes(R, -1, -2)
-    w = np.stack([E[..., 2, 1] - E[..., 1, 2], E[..., 0, 2] - E[..., 2, 0],
-                  E[..., 1, 0] - E[..., 0, 1]], axis=-1)
+    w = np.stack(
+        [E[..., 2, 1] - E[..., 1, 2], E[..., 0, 2] - E[..., 2, 0], E[..., 1, 0] - E[..., 0, 1]],
+        axis=-1,
+    )
     cos = np.clip((np.trace(E, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
     angle = np.arccos(cos)
     sin = np.sin(angle)
@@ -214,8 +301,9 @@ def rotation_error(R: np.ndarray, R_target: np.ndarray) -> np.ndarray:
     return w * scale[..., None]
 
 
-def pose_error(q_arm: np.ndarray, point: np.ndarray, p_target: np.ndarray,
-               R_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def pose_error(
+    q_arm: np.ndarray, point: np.ndarray, p_target: np.ndarray, R_target: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """(position error (..., 3), rotation error (..., 3)) of the hand point ``point`` (in
     the hand frame) and the hand orientation against a target pose (root frame)."""
     H = hand_pose(q_arm)
@@ -223,15 +311,23 @@ def pose_error(q_arm: np.ndarray, point: np.ndarray, p_target: np.ndarray,
     return p_target - p, rotation_error(H[..., :3, :3], R_target)
 
 
-def solve_ik(point: np.ndarray, p_target: np.ndarray, R_target: np.ndarray,
-             q0: np.ndarray, rot_weight: float = 0.1, iters: int = 200,
-             damping: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+def solve_ik(
+    point: np.ndarray,
+    p_target: np.ndarray,
+    R_target: np.ndarray,
+    q0: np.ndarray,
+    rot_weight: float = 0.1,
+    iters: int = 200,
+    damping: float = 1e-3,
+) -> tuple[np.ndarray, np.ndarray]:
     """Damped least squares on the 7 arm joints, within their limits, for a batch of
     targets. Returns (q (..., 7), residual (..., 2): position m, angle rad). A reference
     solver for tests and for checking that task ranges are reachable; the robot itself
     reaches with its learned CACLA policy."""
-    q = np.array(np.broadcast_to(q0, np.broadcast_shapes(np.shape(q0), np.shape(p_target)[:-1] + (N_ARM,))),
-                 dtype=float)
+    q = np.array(
+        np.broadcast_to(q0, np.broadcast_shapes(np.shape(q0), np.shape(p_target)[:-1] + (N_ARM,))),
+        dtype=float,
+    )
     lo, hi = JOINT_RANGE[:N_ARM, 0], JOINT_RANGE[:N_ARM, 1]
     eps = 1e-6
     for _ in range(iters):

@@ -14,6 +14,7 @@ optional) touches the table and its own objects; no arm touches itself or the ot
 Hand motors drive the first joint of each coupling group; the other joints of the group
 follow through ``<equality joint>`` constraints with the iCubFinger factors.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,8 +25,8 @@ import numpy as np
 from . import kinematics as kin
 
 # --- the scene ------------------------------------------------------------------------
-TABLE_TOP = -0.05          # table surface height in the root frame (m)
-TIMESTEP = 0.002           # s per mj_step
+TABLE_TOP = -0.05  # table surface height in the root frame (m)
+TIMESTEP = 0.002  # s per mj_step
 # Gaze of the right eye: neck pitch, neck yaw, eye tilt (deg), chosen so that the
 # workspace is near the image centre and the demonstrator at 180 deg is in view.
 GAZE_DEG = dict(neck_pitch=-36.0, neck_yaw=-12.0, eye_tilt=-20.0)
@@ -33,19 +34,24 @@ IMAGE_W, IMAGE_H, FOVY_DEG = 320, 240, 56.0
 
 # Objects: nominal sizes (m); randomised sizes are drawn in mns_ros.sim.tasks.
 OBJECT_BODIES = {"power": "can", "side": "card", "precision": "ball"}
-PARK_X = 0.6                # parking shelf for the objects not in use, behind the robot
+PARK_X = 0.6  # parking shelf for the objects not in use, behind the robot
 
 # Collision bits.
 SELF_BIT, OTHER_BIT = 2, 4
 ROBOT_DENSITY = 1000.0
 
-FINGER_RADIUS = {"thumb": 0.0075, "index": 0.0068, "middle": 0.0068, "ring": 0.0065,
-                 "little": 0.006}
+FINGER_RADIUS = {
+    "thumb": 0.0075,
+    "index": 0.0068,
+    "middle": 0.0068,
+    "ring": 0.0065,
+    "little": 0.006,
+}
 
 
 @dataclass(frozen=True)
 class Actor:
-    prefix: str       # "" for the robot, "other_" for the demonstrator
+    prefix: str  # "" for the robot, "other_" for the demonstrator
     bit: int
     rgba: str
 
@@ -61,6 +67,7 @@ def _f(v) -> str:
 def _quat(R: np.ndarray) -> np.ndarray:
     """Unit quaternion (w, x, y, z) of a rotation matrix."""
     import mujoco
+
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).ravel())
     return q
@@ -97,8 +104,10 @@ def camera_xml(name: str, H_eye: np.ndarray) -> str:
 # --- the arm --------------------------------------------------------------------------
 def _capsule(p0, p1, r, cls, rgba, name=None) -> str:
     nm = f'name="{name}" ' if name else ""
-    return (f'<geom {nm}class="{cls}" type="capsule" size="{r}" fromto="{_f(p0)} {_f(p1)}" '
-            f'rgba="{rgba}"/>')
+    return (
+        f'<geom {nm}class="{cls}" type="capsule" size="{r}" fromto="{_f(p0)} {_f(p1)}" '
+        f'rgba="{rgba}"/>'
+    )
 
 
 def _arm_xml(actor: Actor) -> str:
@@ -118,11 +127,15 @@ def _arm_xml(actor: Actor) -> str:
         # (frame 1) rather than inside the torso (frame 0), so its keypoint is the shoulder.
         jpos = (0.0, 0.0, d) if k == 0 else (0.0, 0.0, 0.0)
         out.append(f'<body name="{p}{kin.JOINT_NAMES[k]}_link" {_pose(H)} gravcomp="1">')
-        out.append(f'<joint name="{p}{kin.JOINT_NAMES[k]}" class="arm" pos="{_f(jpos)}" '
-                   f'range="{lo:.9g} {hi:.9g}"/>')
+        out.append(
+            f'<joint name="{p}{kin.JOINT_NAMES[k]}" class="arm" pos="{_f(jpos)}" '
+            f'range="{lo:.9g} {hi:.9g}"/>'
+        )
         cls = "arm_visual" if k in (0, 1) else f"{p}arm_col"
-        out.append(f'<geom class="arm_visual" type="sphere" size="{max(radii[k], 0.025) + 0.004:.9g}" '
-                   f'pos="{_f(jpos)}" rgba="{actor.rgba}"/>')
+        out.append(
+            f'<geom class="arm_visual" type="sphere" size="{max(radii[k], 0.025) + 0.004:.9g}" '
+            f'pos="{_f(jpos)}" rgba="{actor.rgba}"/>'
+        )
         if k > 0 and abs(d) > 1e-6:
             out.append(_capsule((0, 0, 0), (0, 0, d), radii[k], cls, actor.rgba))
         if abs(a) > 1e-6 and k < 6:
@@ -163,13 +176,17 @@ def _hand_xml(actor: Actor) -> str:
             motor, factor = drive[k]
             if motor is not None:
                 lo, hi = kin.JOINT_RANGE[motor] * factor
-                out.append(f'<joint name="{p}{finger}_j{k}" class="finger" range="{lo:.9g} {hi:.9g}"/>')
+                out.append(
+                    f'<joint name="{p}{finger}_j{k}" class="finger" range="{lo:.9g} {hi:.9g}"/>'
+                )
             last = k == len(links) - 1
             # Spread links lie inside the palm; only the phalanges collide.
-            inside_palm = (finger != "thumb" and k == 0 and finger != "middle") or (finger == "thumb" and k < 1)
+            inside_palm = (finger != "thumb" and k == 0 and finger != "middle") or (
+                finger == "thumb" and k < 1
+            )
             if abs(a) > 1e-6 or abs(d) > 1e-6:
                 cls = "hand_visual" if inside_palm else (f"{p}tip_col" if last else f"{p}hand_col")
-                name = f'{p}{finger}_tip' if last else None
+                name = f"{p}{finger}_tip" if last else None
                 out.append(_capsule((0, 0, 0), (a, 0, d), r, cls, actor.rgba, name=name))
             if last:
                 out.append(f'<site name="{p}{finger}_tip" pos="{_f((a, 0, d))}" size="0.003"/>')
@@ -190,8 +207,10 @@ def _equalities(actor: Actor) -> str:
     for motor, joints in groups.items():
         (j0, f0), rest = joints[0], joints[1:]
         for j, f in rest:
-            out.append(f'<joint joint1="{j}" joint2="{j0}" polycoef="0 {f / f0:.9g} 0 0 0" '
-                       f'solref="0.004 1" solimp="0.95 0.99 0.001"/>')
+            out.append(
+                f'<joint joint1="{j}" joint2="{j0}" polycoef="0 {f / f0:.9g} 0 0 0" '
+                f'solref="0.004 1" solimp="0.95 0.99 0.001"/>'
+            )
     return "\n".join(out)
 
 
@@ -220,8 +239,8 @@ def motor_factor(motor: int) -> float:
 # Servo gains: stiff enough to settle within one control step; damping near critical for
 # the joint's inertia at the home posture (shoulder ~0.067, elbow ~0.035, wrist ~0.021
 # kg m^2 including armature).
-ARM_KP = 300.0                                    # N m / rad
-ARM_KV = (9.0, 9.0, 6.5, 6.5, 5.0, 5.0, 5.0)      # N m s / rad
+ARM_KP = 300.0  # N m / rad
+ARM_KV = (9.0, 9.0, 6.5, 6.5, 5.0, 5.0, 5.0)  # N m s / rad
 HAND_KP, HAND_KV = 0.6, 0.02
 
 
@@ -233,9 +252,11 @@ def _actuators(actor: Actor) -> str:
         joint = driven_joint(actor.prefix, m)
         lo, hi = kin.JOINT_RANGE[m] * motor_factor(m)
         kp, kv, force = (ARM_KP, ARM_KV[m], 40.0) if m < kin.N_ARM else (HAND_KP, HAND_KV, 1.5)
-        out.append(f'<position name="{actor.prefix}{kin.JOINT_NAMES[m]}" joint="{joint}" '
-                   f'kp="{kp:.9g}" kv="{kv:.9g}" ctrlrange="{lo:.9g} {hi:.9g}" '
-                   f'forcerange="{-force:.9g} {force:.9g}"/>')
+        out.append(
+            f'<position name="{actor.prefix}{kin.JOINT_NAMES[m]}" joint="{joint}" '
+            f'kp="{kp:.9g}" kv="{kv:.9g}" ctrlrange="{lo:.9g} {hi:.9g}" '
+            f'forcerange="{-force:.9g} {force:.9g}"/>'
+        )
     return "\n".join(out)
 
 
@@ -245,14 +266,16 @@ def _object_xml(actor: Actor, grasp: str, slot: int) -> str:
     y = -0.2 + 0.15 * slot + (0.5 if actor is OTHER else 0.0)
     col = f'contype="{actor.bit}" conaffinity="{actor.bit}"'
     geom = {
-        "power": f'type="cylinder" size="0.026 0.05" rgba="0.85 0.3 0.2 1" density="400"',
-        "side": f'type="box" size="0.02 0.006 0.025" rgba="0.2 0.6 0.3 1" density="600"',
-        "precision": f'type="sphere" size="0.015" rgba="0.25 0.35 0.85 1" density="800"',
+        "power": 'type="cylinder" size="0.026 0.05" rgba="0.85 0.3 0.2 1" density="400"',
+        "side": 'type="box" size="0.02 0.006 0.025" rgba="0.2 0.6 0.3 1" density="600"',
+        "precision": 'type="sphere" size="0.015" rgba="0.25 0.35 0.85 1" density="800"',
     }[grasp]
-    return (f'<body name="{name}" pos="{PARK_X} {y} {TABLE_TOP + 0.06}">'
-            f'<freejoint name="{name}"/>'
-            f'<geom name="{name}" {geom} {col} condim="6" friction="1.2 0.02 0.002" '
-            f'solref="0.004 1"/></body>')
+    return (
+        f'<body name="{name}" pos="{PARK_X} {y} {TABLE_TOP + 0.06}">'
+        f'<freejoint name="{name}"/>'
+        f'<geom name="{name}" {geom} {col} condim="6" friction="1.2 0.02 0.002" '
+        f'solref="0.004 1"/></body>'
+    )
 
 
 def _actor_defaults(actor: Actor) -> str:
@@ -269,7 +292,8 @@ def build_mjcf(demonstrator: bool = False) -> str:
     actors = [SELF] + ([OTHER] if demonstrator else [])
     defaults = "".join(_actor_defaults(a) for a in actors)
     table_bits = SELF_BIT | OTHER_BIT
-    parts = [f"""<mujoco model="icub_right_arm">
+    parts = [
+        f"""<mujoco model="icub_right_arm">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{TIMESTEP}" cone="elliptic" impratio="10" noslip_iterations="4"
           integrator="implicitfast" gravity="0 0 -9.81"/>
@@ -299,12 +323,15 @@ def build_mjcf(demonstrator: bool = False) -> str:
     <camera name="overview" pos="-0.85 -0.2 0.4" xyaxes="0.482 -0.876 0 0.458 0.252 0.852" fovy="50"/>
     <geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.75" material="floor" contype="0" conaffinity="0"/>
     <light pos="-0.3 0.2 1.2" dir="0 0 -1" diffuse="0.5 0.5 0.5"/>
-"""]
+"""
+    ]
     parts.append(_arm_xml(SELF))
     if demonstrator:
-        parts.append('<body name="other_base" mocap="true" pos="0 0 0">'
-                     '<geom type="box" size="0.06 0.09 0.12" pos="0.03 0 0.08" contype="0" '
-                     f'conaffinity="0" rgba="{OTHER.rgba}"/>')
+        parts.append(
+            '<body name="other_base" mocap="true" pos="0 0 0">'
+            '<geom type="box" size="0.06 0.09 0.12" pos="0.03 0 0.08" contype="0" '
+            f'conaffinity="0" rgba="{OTHER.rgba}"/>'
+        )
         parts.append(_arm_xml(OTHER))
         parts.append("</body>")
     for actor in actors:
@@ -326,4 +353,5 @@ def mjcf(demonstrator: bool = False) -> str:
 def load_model(demonstrator: bool = False):
     """A compiled ``mujoco.MjModel`` of the scene."""
     import mujoco
+
     return mujoco.MjModel.from_xml_string(mjcf(demonstrator))

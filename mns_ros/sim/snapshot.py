@@ -1,5 +1,6 @@
 """Pictures of a grasp: the arm holding its object, seen from the right eye and from an
 overview camera (and the demonstrator at a perspective, if asked)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -11,17 +12,27 @@ from .arm import ArmSim
 def grasp_and_hold(sim: ArmSim, policy, grasp: str, seed: int, actor: str = "self"):
     """Run one grasp of a seeded placement and stop while the object is held."""
     from ..motor.episode import run_grasp
+
     rng = np.random.default_rng(seed)
     placement = tasks.sample_placement(grasp, rng)
     return run_grasp(sim, policy, placement, actor=actor, hold=0.3)
 
 
-def snapshot(policy, grasp: str, path: str, seed: int = 0, perspective: float | None = None,
-             width: int = 480, height: int = 360) -> dict:
+def snapshot(
+    policy,
+    grasp: str,
+    path: str,
+    seed: int = 0,
+    perspective: float | None = None,
+    width: int = 480,
+    height: int = 360,
+) -> dict:
     """Write a PNG: eye view | overview. With ``perspective``, the demonstrator does the
     grasp at that perspective instead and the robot's arm rests at home."""
     from PIL import Image, ImageDraw
+
     from ..motor.executive import HOME
+
     if perspective is None:
         sim = ArmSim()
         rec = grasp_and_hold(sim, policy, grasp, seed)
@@ -31,8 +42,11 @@ def snapshot(policy, grasp: str, path: str, seed: int = 0, perspective: float | 
         sim.perspective = float(perspective)
         sim.reset(HOME)
         from ..motor.episode import run_grasp
+
         rng = np.random.default_rng(seed)
-        rec = run_grasp(sim, policy, tasks.sample_placement(grasp, rng), actor="other", reset=False, hold=0.3)
+        rec = run_grasp(
+            sim, policy, tasks.sample_placement(grasp, rng), actor="other", reset=False, hold=0.3
+        )
         who = f"demonstrator at {perspective:g} deg"
     try:
         views = [sim.render(cam, width, height) for cam in ("eye", "overview")]

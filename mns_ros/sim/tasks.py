@@ -16,6 +16,7 @@ to where the arm reaches comfortably from its home posture (heading_fit.py-style
 with relaxed yaw, kept in HEADING); the card stands turned so that its faces meet the
 side of the index finger at that heading.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -27,30 +28,36 @@ from .model import TABLE_TOP
 
 WORKSPACE_X = (-0.30, -0.24)
 WORKSPACE_Y = (0.06, 0.16)
-WORKSPACE_CENTRE = (0.5 * (WORKSPACE_X[0] + WORKSPACE_X[1]), 0.5 * (WORKSPACE_Y[0] + WORKSPACE_Y[1]))
+WORKSPACE_CENTRE = (
+    0.5 * (WORKSPACE_X[0] + WORKSPACE_X[1]),
+    0.5 * (WORKSPACE_Y[0] + WORKSPACE_Y[1]),
+)
 
 # Size ranges per grasp type, in the MuJoCo geom convention (half sizes, radius).
 SIZE_RANGES = {
-    "power": ((0.023, 0.029), (0.045, 0.055)),                  # radius, half height
+    "power": ((0.023, 0.029), (0.045, 0.055)),  # radius, half height
     "side": ((0.017, 0.022), (0.005, 0.007), (0.022, 0.028)),  # half width, thickness, height
-    "precision": ((0.013, 0.017),),                             # radius
+    "precision": ((0.013, 0.017),),  # radius
 }
 # psi = c0 + c1 x + c2 y (rad), fitted over the workspace.
-HEADING = {"power": (-1.805, -6.684, 3.137), "side": (-2.182, -5.937, 2.508),
-           "precision": (-2.283, -5.421, 2.370)}
+HEADING = {
+    "power": (-1.805, -6.684, 3.137),
+    "side": (-2.182, -5.937, 2.508),
+    "precision": (-2.283, -5.421, 2.370),
+}
 # The card's face normal in the hand frame at a side grasp: the index finger's lateral axis.
 CARD_NORMAL_HAND = np.array([-0.44, -0.89, 0.0]) / np.hypot(0.44, 0.89)
 
-APPROACH = {"power": 0.06, "side": 0.06, "precision": 0.06}   # pre-grasp: the hand this far
-                                                              # back along its palm normal (m)
-LIFT = 0.08          # lift target: this far above the grasp pose (m)
+APPROACH = {"power": 0.06, "side": 0.06, "precision": 0.06}  # pre-grasp: the hand this far
+# back along its palm normal (m)
+LIFT = 0.08  # lift target: this far above the grasp pose (m)
 
 # Hand postures (9 hand motors, degrees: hand_finger, thumb oppose, prox, distal, index
 # prox, distal, middle prox, distal, pinky) the hand opens into while reaching: the
 # grasp type's pre-shape, chosen so that no part of the hand meets the table or the
 # object on the way in. The grasp network closes the hand from here.
 PRESHAPE_DEG = {
-    "power": (0, 10, 85, 0, 0, 0, 0, 0, 0),      # thumb along the index, clear of the can
+    "power": (0, 10, 85, 0, 0, 0, 0, 0, 0),  # thumb along the index, clear of the can
     "side": (0, 12, 0, 0, 20, 0, 0, 0, 0),
     "precision": (0, 59, 40, 70, 10, 0, 10, 0, 0),
 }
@@ -66,6 +73,7 @@ REFERENCE_CLOSURE_DEG = {
 @dataclass(frozen=True)
 class Placement:
     """One grasp instance's object: type, centre (x, y) on the table, size, heading."""
+
     grasp: str
     xy: tuple[float, float]
     size: tuple[float, ...]
@@ -74,8 +82,11 @@ class Placement:
     @property
     def height(self) -> float:
         """Centre height above the table."""
-        return {"power": self.size[1] if len(self.size) > 1 else 0.0, "side": self.size[-1],
-                "precision": self.size[0]}[self.grasp]
+        return {
+            "power": self.size[1] if len(self.size) > 1 else 0.0,
+            "side": self.size[-1],
+            "precision": self.size[0],
+        }[self.grasp]
 
     @property
     def position(self) -> np.ndarray:
@@ -90,9 +101,9 @@ def _rz(a: float) -> np.ndarray:
 def hand_orientation(grasp: str, psi: float) -> np.ndarray:
     """(3, 3) target hand frame (columns x, y, z in the root frame) at heading psi."""
     if grasp == "power":
-        R0 = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]]).T   # thumb up
+        R0 = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]]).T  # thumb up
     else:
-        R0 = np.array([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]).T    # palm down
+        R0 = np.array([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]).T  # palm down
     return _rz(-psi) @ R0
 
 
@@ -104,7 +115,7 @@ def natural_heading(grasp: str, x: float, y: float) -> float:
 def card_yaw_for_heading(psi: float) -> float:
     """Card heading whose faces meet the index side of a palm-down hand at heading psi."""
     n = hand_orientation("side", psi) @ CARD_NORMAL_HAND
-    return float(np.arctan2(-n[0], n[1]))       # the card's local y axis is its face normal
+    return float(np.arctan2(-n[0], n[1]))  # the card's local y axis is its face normal
 
 
 def heading_for_card(card_yaw: float, x: float, y: float) -> float:
@@ -116,16 +127,20 @@ def heading_for_card(card_yaw: float, x: float, y: float) -> float:
     return float(psi + np.pi * np.round((psi0 - psi) / np.pi))
 
 
-def sample_placement(grasp: str, rng: np.random.Generator, yaw_jitter: float = np.radians(5)) -> Placement:
+def sample_placement(
+    grasp: str, rng: np.random.Generator, yaw_jitter: float = np.radians(5)
+) -> Placement:
     """A random instance of ``grasp`` within the stated ranges."""
     grasp_index(grasp)
     x = rng.uniform(*WORKSPACE_X)
     y = rng.uniform(*WORKSPACE_Y)
     size = tuple(float(rng.uniform(lo, hi)) for lo, hi in SIZE_RANGES[grasp])
     if grasp == "side":
-        yaw = card_yaw_for_heading(natural_heading(grasp, x, y)) + rng.uniform(-yaw_jitter, yaw_jitter)
+        yaw = card_yaw_for_heading(natural_heading(grasp, x, y)) + rng.uniform(
+            -yaw_jitter, yaw_jitter
+        )
     else:
-        yaw = rng.uniform(-np.pi, np.pi)     # can and ball look the same at any heading
+        yaw = rng.uniform(-np.pi, np.pi)  # can and ball look the same at any heading
     return Placement(grasp, (float(x), float(y)), size, float(yaw))
 
 
@@ -140,15 +155,19 @@ def grasp_point(grasp: str, size) -> np.ndarray:
         return np.array([0.046, -0.021, 0.050 + (size[0] - 0.015)])
     # side: the face 6 mm off the side of the index finger (the thumb presses it there),
     # the top edge 0.3 cm below the palm
-    return (np.array([0.045, -0.055, 0.022]) + CARD_NORMAL_HAND * 0.006 - CARD_NORMAL_HAND * (size[1] - 0.006)
-            + np.array([0.0, 0.0, size[2] - 0.025]))
+    return (
+        np.array([0.045, -0.055, 0.022])
+        + CARD_NORMAL_HAND * 0.006
+        - CARD_NORMAL_HAND * (size[1] - 0.006)
+        + np.array([0.0, 0.0, size[2] - 0.025])
+    )
 
 
 @dataclass(frozen=True)
 class HandTarget:
-    point: np.ndarray        # (3,) hand-frame point that must reach ``position``
-    position: np.ndarray     # (3,) root frame
-    rotation: np.ndarray     # (3, 3) hand frame orientation, root frame
+    point: np.ndarray  # (3,) hand-frame point that must reach ``position``
+    position: np.ndarray  # (3,) root frame
+    rotation: np.ndarray  # (3, 3) hand frame orientation, root frame
 
 
 def grasp_targets(grasp: str, position, size, yaw: float) -> dict[str, HandTarget]:
@@ -173,5 +192,15 @@ def preshape(grasp: str) -> np.ndarray:
     return np.radians(np.asarray(PRESHAPE_DEG[grasp], dtype=float))
 
 
-__all__ = ["GRASPS", "Placement", "HandTarget", "sample_placement", "grasp_targets",
-           "grasp_point", "hand_orientation", "preshape", "WORKSPACE_CENTRE", "SIZE_RANGES"]
+__all__ = [
+    "GRASPS",
+    "Placement",
+    "HandTarget",
+    "sample_placement",
+    "grasp_targets",
+    "grasp_point",
+    "hand_orientation",
+    "preshape",
+    "WORKSPACE_CENTRE",
+    "SIZE_RANGES",
+]
