@@ -1,26 +1,33 @@
 """ament_python set-up for mns_ros: installs the package, its ament index marker, the
-package manifest, parameter files, launch files and the shipped run (runs/default), and one
-console script per node."""
+package manifest, parameter files, launch files, the shipped run (runs/default), the
+committed executive module and dataset (data/), and one console script per node of the
+graph declaration (mns_ros/graph.py) plus the generic ``msom`` and the ``mns`` command."""
 
+import importlib.util
 import os
+import sys
 from glob import glob
 
 from setuptools import find_packages, setup
 
 package_name = "mns_ros"
+here = os.path.dirname(os.path.abspath(__file__))
 
-# One executable per node kind (`ros2 run mns_ros NAME`) plus the `mns` command.
-NODES = ("arm_sim", "cacla_motor", "camera", "msom", "bal_pf", "stsa")
-console_scripts = [f"{n} = mns_ros.nodes.{n}:main" for n in NODES] + [
-    "mns = mns_ros.cli:main",
-]
+# The graph declaration, loaded by path: plain Python, no import of the package itself.
+_spec = importlib.util.spec_from_file_location("mns_graph", os.path.join(here, "mns_ros", "graph.py"))
+graph = importlib.util.module_from_spec(_spec)
+sys.modules["mns_graph"] = graph  # dataclasses look their module up
+_spec.loader.exec_module(graph)
 
-# The shipped trained run (what the nodes load by default), every file in its place.
-shipped_run = [
-    ("share/" + package_name + "/" + d, [os.path.join(d, f) for f in files])
-    for d, _, files in os.walk("runs/default")
-    if files
-]
+
+def tree(top):
+    """data_files entries for every file under ``top``, each in its place in share/."""
+    return [
+        (os.path.join("share", package_name, d), [os.path.join(d, f) for f in files])
+        for d, _, files in os.walk(top)
+        if files
+    ]
+
 
 setup(
     name=package_name,
@@ -32,7 +39,8 @@ setup(
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ]
-    + shipped_run,
+    + tree("runs/default")
+    + tree("data"),
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="mns_ros developers",
@@ -40,5 +48,5 @@ setup(
     description="Robotic mirror-neuron-system model (Rebrova 2013) as a ROS 2 node graph.",
     license="Apache-2.0",
     python_requires=">=3.10",
-    entry_points={"console_scripts": console_scripts},
+    entry_points={"console_scripts": graph.console_scripts()},
 )

@@ -22,7 +22,7 @@
     settle_steps: 1             # control steps the placed object settles
     hold: 1.0                   # s the object is held after the grasp (success criterion)
     seed: 0                     # placements of requests that name none
-    place_object_service: /arm_sim/place_object
+    place_object_service: arm_sim/place_object  # relative: in the graph's namespace
     service_timeout: 5.0        # s
     service_retry: 1.0          # s without an answer before PlaceObject is sent again
 

@@ -9,23 +9,18 @@ import shutil
 from pathlib import Path
 
 import bag_publisher as episodes
-import numpy as np
 import pytest
 import yaml
+from helpers import JOINT_RANGE, RETINA_RANGE, check_episode_dataset, serialize
 
 from mns_ros.bags.dataset import dataset_from_bags
 from mns_ros.bags.grasps import grasp_sequences, grasps
 from mns_ros.bags.reader import BagError, open_bag, read_messages, read_raw
 from mns_ros.bags.writer import BagWriter
-from mns_ros.data.dataset import PERSPECTIVES, GraspDataset
+from mns_ros.body import PERSPECTIVES
+from mns_ros.data.dataset import GraspDataset
 from mns_ros.ros.introspect import type_string
 from mns_ros.ros.samples import same_message
-
-
-def serialize(msg) -> bytes:
-    from rclpy.serialization import serialize_message
-
-    return serialize_message(msg)
 
 
 def write_bag(path: Path, items, storage: str = "mcap", finish: bool = True, flush_every: int = 0):
@@ -401,31 +396,6 @@ def test_no_grasp_events_where_grasps_are_required(tmp_path, mns):
 
 
 # --- bag -> GraspDataset -----------------------------------------------------------------
-
-JOINT_RANGE = np.array([[-1.0, 2.0]] * 16)
-RETINA_RANGE = np.array([[0.0, 320.0], [0.0, 240.0]] * 20)
-
-
-def expected_dataset_rows(seq: int, steps: int):
-    q = np.array([episodes.joint_positions(seq, s) for s in range(steps)])
-    lo, hi = JOINT_RANGE[:, 0], JOINT_RANGE[:, 1]
-    motor = np.clip(2.0 * (q - lo) / (hi - lo) - 1.0, -1.0, 1.0).astype(
-        np.float32
-    )  # clipped, as the live F5 maps it
-    visual = np.array(
-        [[episodes.retina(seq, s, p) for s in range(steps)] for p in PERSPECTIVES], dtype=np.float32
-    )
-    return motor, visual
-
-
-def check_episode_dataset(ds: GraspDataset, grasps_n: int, steps: int):
-    assert list(ds.grasp) == [k % 3 for k in range(grasps_n)]
-    assert list(ds.success) == [k % 2 == 0 for k in range(grasps_n)]
-    assert list(ds.instance) == [k // 3 for k in range(grasps_n)]
-    for k in range(grasps_n):
-        motor, visual = expected_dataset_rows(k + 1, steps)
-        np.testing.assert_allclose(ds.motor[k], motor, atol=1e-6)
-        np.testing.assert_allclose(ds.visual[k], visual, atol=1e-6)
 
 
 def test_dataset_from_a_bag_of_own_grasps(tmp_path):

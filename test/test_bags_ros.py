@@ -11,30 +11,24 @@ import signal
 import sqlite3
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import bag_publisher as episodes
 import pytest
+from helpers import (
+    JOINT_RANGE,
+    RETINA_RANGE,
+    TIMEOUT_S,
+    check_episode_dataset,
+    serialize,
+    wait_for,
+)
 
 from mns_ros.bags import mcap_salvage
 from mns_ros.bags.reader import open_bag, read_messages
 
 PUBLISHER = str(Path(__file__).with_name("bag_publisher.py"))
 MNS = str(Path(sys.executable).with_name("mns"))
-TIMEOUT_S = 60.0
-
-
-def wait_for(condition, timeout=TIMEOUT_S, node=None, step=0.02):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        if node is not None:
-            node.executor_for_test.spin_once(timeout_sec=step)
-        else:
-            time.sleep(step)
-    return condition()
 
 
 def start(processes, tmp_path, name, *args):
@@ -154,7 +148,6 @@ def test_record_other_processes_and_read_back_independently(processes, tmp_path,
 
 
 def test_recorded_grasps_make_the_dataset_that_was_published(processes, tmp_path):
-    from test_bags_files import JOINT_RANGE, RETINA_RANGE, check_episode_dataset
 
     from mns_ros.bags.dataset import dataset_from_bags
 
@@ -301,7 +294,6 @@ def write_play_bag(path: Path, n: int = 12, spacing_ms: int = 50):
         QosTime,
     )
     from sensor_msgs.msg import JointState
-    from test_bags_files import serialize
 
     from mns_ros.bags.writer import BagWriter
 

@@ -6,7 +6,8 @@ import os
 
 import numpy as np
 
-from mns_ros.data.dataset import GRASPS, GraspDataset
+from mns_ros.body import GRASPS, HOME
+from mns_ros.data.dataset import GraspDataset
 from mns_ros.motor import executive as ex
 from mns_ros.motor.train import load_policy
 
@@ -18,9 +19,9 @@ def test_committed_policy_loads_and_acts():
     assert policy.reach.n_state == ex.N_REACH_STATE and policy.grasp.n_action == ex.N_GRASP_ACTION
     policy.begin(
         ex.ObjectInfo("side", np.array([-0.27, 0.11, -0.025]), np.array([0.02, 0.006, 0.025])),
-        ex.HOME,
+        HOME,
     )
-    cmd = policy.step(ex.HOME)
+    cmd = policy.step(HOME)
     assert cmd.shape == (16,) and np.all(np.isfinite(cmd))
 
 

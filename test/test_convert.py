@@ -8,7 +8,7 @@ from geometry_msgs.msg import Point
 from mns_msgs.msg import Keypoints, SparseCode
 from sensor_msgs.msg import JointState
 
-from mns_ros.nodes.convert import (
+from mns_ros.nodes.messages import (
     BadMessage,
     activity_image,
     code_bits,

@@ -7,10 +7,11 @@ import os
 import numpy as np
 import pytest
 
+from mns_ros.body import JOINT_NAMES
 from mns_ros.data.csv_io import CsvFormatError, export_csv, import_csv
 from mns_ros.data.dataset import GraspDataset
 from mns_ros.data.stats import dataset_stats
-from mns_ros.sim.kinematics import JOINT_NAMES, JOINT_RANGE
+from mns_ros.sim.kinematics import JOINT_RANGE
 
 
 def synthetic(n=5, seed=0):

@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from mns_ros.data.dataset import GRASPS, GraspDataset
-from mns_ros.data.generate import build_dataset, generate, record_instances
+from mns_ros.body import GRASPS
+from mns_ros.data.dataset import GraspDataset
 from mns_ros.motor import executive as ex
+from mns_ros.pipeline.generate import build_dataset, generate, record_instances
 from mns_ros.sim.camera import PinholeCamera, rotate_about_workspace
 
 

@@ -44,8 +44,8 @@ def test_msgs_import_and_constants():
 @pytest.mark.parametrize("type_name", MNS_MSG_TYPES)
 def test_type_crosses_processes(type_name, processes, ros_node):
     """A message published by another process arrives here unchanged, field by field."""
-    from mns_ros.ros.graph import subscription_qos
     from mns_ros.ros.introspect import import_type
+    from mns_ros.ros.waits import subscription_qos
 
     topic = "/test/" + type_name.rsplit("/", 1)[1].lower()
     child = start_publisher(processes, type_name, topic)

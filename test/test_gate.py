@@ -7,7 +7,8 @@ import random
 
 import pytest
 
-from mns_ros.nodes.gate import Final, GateError, Reset, SequenceGate, Step
+from mns_ros.nodes.errors import BadMessage
+from mns_ros.nodes.gate import Final, Reset, SequenceGate, Step
 
 MS = 1_000_000
 
@@ -131,13 +132,13 @@ def test_filter_by_actor():
 
 def test_protocol_errors_are_named():
     gate = SequenceGate()
-    with pytest.raises(GateError) as e:
+    with pytest.raises(BadMessage) as e:
         gate.on_end(5, 0, 1)
     assert e.value.cause == "end_without_start"
     run(gate, [("start", 1, 0), ("input", 0, "a"), ("end", 1, 0, 1)])
-    with pytest.raises(GateError) as e:
+    with pytest.raises(BadMessage) as e:
         gate.on_start(1, 0)
     assert e.value.cause == "repeated_start"
-    with pytest.raises(GateError) as e:
+    with pytest.raises(BadMessage) as e:
         gate.on_end(1, 0, 1)
     assert e.value.cause == "repeated_end"

@@ -2,169 +2,49 @@
 an observed grasp's final mirror code equals the offline pipeline's; the robot's own
 grasp is encoded by F5 exactly as offline; malformed messages on every input topic are
 dropped and counted while every node keeps running; bal_pf killed mid-grasp is started
-again and the graph carries on; SIGTERM stops every node.
-
-One graph serves the whole module (tests run in file order; the last one stops it)."""
+again and the graph carries on. One graph serves the module (started once, by the
+fixture); `mns up` stopping every node on SIGTERM has a graph of its own, in a namespace."""
 
 from __future__ import annotations
 
 import copy
 import os
-import re
 import signal
-import subprocess
-import sys
-import threading
-import time
 
 import numpy as np
 import pytest
-import yaml
+from helpers import alive, client_of, diagnostics_until, fast_params, graph_up
 
-from mns_ros.nodes.graph import GRAPH, default_params_file
-from mns_ros.ros.diagnostics import values_by_node
-from mns_ros.ros.graph_client import GraphClient
+from mns_ros.graph import GRAPH
+from mns_ros.ros.stamps import stamp_ns
+
+pytestmark = pytest.mark.graph
 
 SELF, OTHER = 0, 1
 POWER, SIDE, PRECISION = 0, 1, 2
 GRASP_TIMEOUT = 90.0
 
 
-class Up:
-    """`mns up` running in the background, its output collected line by line."""
-
-    def __init__(self, argv, env=None):
-        self.proc = subprocess.Popen(
-            argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
-        )
-        self.lines: list[str] = []
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def _read(self) -> None:
-        for line in self.proc.stdout:
-            self.lines.append(line.rstrip("\n"))
-
-    def wait_line(self, pattern: str, timeout: float) -> re.Match | None:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            for line in list(self.lines):
-                m = re.search(pattern, line)
-                if m:
-                    return m
-            if self.proc.poll() is not None and not self._reader.is_alive():
-                return None
-            time.sleep(0.05)
-        return None
-
-    def pids(self) -> dict[str, int]:
-        """Node name -> the latest pid `mns up` reported for it."""
-        out = {}
-        for line in self.lines:
-            m = re.match(r"\s+(\w+)\s+pid (\d+)\s", line) or re.search(
-                r"node (\w+) exited .* pid (\d+)", line
-            )
-            if m:
-                out[m[1]] = int(m[2])
-        return out
-
-
-def alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    try:  # a zombie of ours is dead too
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().split(") ")[-1][0] != "Z"
-    except OSError:
-        return False
-
-
 @pytest.fixture(scope="module")
 def graph(graph_run, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("graph")
-    params = yaml.safe_load(open(default_params_file()))
-    params["/arm_sim"]["ros__parameters"]["real_time_factor"] = 4.0  # 20 ms per 80 ms step
-    params["/cacla_motor"]["ros__parameters"].update(home_steps=4, hold=0.4)
-    params_file = tmp / "mns.yaml"
-    params_file.write_text(yaml.safe_dump(params))
-    mns = os.path.join(os.path.dirname(sys.executable), "mns")
-    up = Up(
-        [
-            mns,
-            "up",
-            "--run",
-            str(graph_run.path),
-            "--params",
-            str(params_file),
-            "--respawn",
-            "--log-dir",
-            str(tmp / "logs"),
-        ]
-    )
-    ready = up.wait_line(r"all nodes up", 120)
-    if not ready:
-        up.proc.kill()
-        logs = "\n".join(
-            f"--- {n}\n{open(tmp / 'logs' / n).read()[-1500:]}" for n in os.listdir(tmp / "logs")
-        )
-        pytest.fail("mns up did not bring the graph up:\n" + "\n".join(up.lines) + "\n" + logs)
-    up.log_dir = tmp / "logs"
-    yield up
-    if up.proc.poll() is None:  # the last test did not get to stop it
-        up.proc.send_signal(signal.SIGTERM)
-        try:
-            up.proc.wait(30)
-        except subprocess.TimeoutExpired:
-            up.proc.kill()
-    for pid in up.pids().values():  # never leave a node of ours behind
-        if alive(pid):
-            os.kill(pid, signal.SIGKILL)
+    with graph_up(tmp, graph_run.path, params=fast_params(tmp), respawn=True) as up:
+        yield up
 
 
 @pytest.fixture
-def client(ros_node, graph_run):
-    c = GraphClient(
-        ros_node,
-        graph_run.encoding().joint_names,
-        spin_once=lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t),
-    )
-    missing = c.wait_connected(
-        30,
-        topics=[
-            "/mns/grasp_event",
-            "/stsp/input",
-            "/stsp/code",
-            "/f5/mirror",
-            "/stsa/code",
-            "/mns/recognition",
-            "/f5/code",
-            "/joint_states",
-        ],
-    )
-    assert not missing, f"not connected to the graph: {missing}"
-    missing = c.wait_matched([s.name for s in GRAPH], 30)  # both ways, so no START goes unheard
-    assert not missing, f"the graph is not matched both ways: {missing}"
+def client(ros_node, graph_run, graph):
+    c = client_of(ros_node, graph_run)
+    c.wait_ready(30)  # both ways, so no START goes unheard
     return c
 
 
-def logs(graph) -> str:
-    return "\n".join(
-        f"--- {n}\n{open(graph.log_dir / n).read()[-2000:]}"
-        for n in sorted(os.listdir(graph.log_dir))
-    )
-
-
 def grasp(client, graph, grasp, actor, perspective, need, recognitions=()):
-    seq = client.request(grasp, actor, perspective, timeout=30)
-    s = client.wait_done(seq, GRASP_TIMEOUT, need=need, recognitions=recognitions)
-    assert s is not None, f"sequence {seq} did not complete\n{logs(graph)}"
-    return s
-
-
-def ns(stamp) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
+    r = client.grasp(
+        grasp, actor, perspective, timeout=GRASP_TIMEOUT, need=need, recognitions=recognitions
+    )
+    assert r.ok, f"sequence {r.seq}: {r.status.value}: {r.reason}\n{graph.node_logs()}"
+    return r.sequence
 
 
 # --------------------------------------------------------------------------- the tests
@@ -207,10 +87,12 @@ def test_observed_grasp_final_mirror_equals_the_offline_pipeline(graph, client, 
             == mind.mirror(np.asarray(live_stsp[step].active))[1].tolist()
         )
     # stamped with simulation time: the input's, and the final with the END's (last step)
-    input_stamps = sorted({ns(m.header.stamp) for m in s.inputs if m.step < T})
-    assert [ns(live_mirror[k].header.stamp) for k in range(T)] == input_stamps
-    assert ns(s.final("mirror").header.stamp) == ns(s.end.header.stamp) == input_stamps[-1]
-    assert ns(s.start.header.stamp) == input_stamps[0]
+    input_stamps = sorted({stamp_ns(m.header.stamp) for m in s.inputs if m.step < T})
+    assert [stamp_ns(live_mirror[k].header.stamp) for k in range(T)] == input_stamps
+    assert (
+        stamp_ns(s.final("mirror").header.stamp) == stamp_ns(s.end.header.stamp) == input_stamps[-1]
+    )
+    assert stamp_ns(s.start.header.stamp) == input_stamps[0]
     # F5 encodes only the robot's own grasps
     assert s.codes["f5"] == []
 
@@ -234,34 +116,6 @@ def test_own_grasp_is_encoded_by_f5_as_offline_and_seen_from_four_perspectives(
     assert not np.allclose(s.visual(0), s.visual(180))
     # STSp and the mirror follow the self view (0 deg)
     assert list(s.final("mirror").active) == mind.observe(s.visual(0)).mirror.tolist()
-
-
-def diagnostics(
-    ros_node, want: dict[str, set[str]], timeout: float, until=None
-) -> dict[str, dict[str, str]]:
-    """Latest /diagnostics values per node until every node of ``want`` reports its causes
-    (or ``until(latest)`` holds)."""
-    from diagnostic_msgs.msg import DiagnosticArray
-
-    latest: dict[str, dict[str, str]] = {}
-
-    def on(msg):
-        latest.update(values_by_node(msg))
-
-    sub = ros_node.create_subscription(DiagnosticArray, "/diagnostics", on, 50)
-    deadline = time.monotonic() + timeout
-
-    def complete():
-        if until is not None:
-            return until(latest)
-        return all(
-            all(f"dropped/{c}" in latest.get(n, {}) for c in causes) for n, causes in want.items()
-        )
-
-    while time.monotonic() < deadline and not complete():
-        ros_node.executor_for_test.spin_once(timeout_sec=0.05)
-    ros_node.destroy_subscription(sub)
-    return latest
 
 
 def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(
@@ -359,7 +213,7 @@ def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(
         "bal_pf": {"code_too_large", "wrong_area", "no_sequence"},
         "stsa": {"code_too_large", "wrong_area", "bad_event", "no_sequence"},
     }
-    seen = diagnostics(ros_node, want, timeout=30)
+    seen = diagnostics_until(ros_node, want, timeout=30)
     for node, causes in want.items():
         got = {
             k.split("/", 1)[1]
@@ -394,7 +248,7 @@ def test_bal_pf_killed_mid_grasp_is_started_again_and_the_graph_carries_on(
     graph, client, graph_run
 ):
     before = graph.pids()
-    seq = client.request(POWER, OTHER, 180, timeout=30)
+    seq = client.request("power", "demonstrator", 180, timeout=30)
 
     def mirror_codes() -> int:
         s = client.sequences.get(seq)
@@ -417,7 +271,7 @@ def test_bal_pf_killed_mid_grasp_is_started_again_and_the_graph_carries_on(
     assert not missing, f"bal_pf did not rejoin the graph: {missing}"
     assert client.diagnostics["bal_pf"]["pid"] == m[1]
     # the interrupted grasp runs to its end without bal_pf; the next one is seen in full
-    assert client.wait_done(seq, GRASP_TIMEOUT, need=("stsp",)) is not None
+    assert client.result(seq, GRASP_TIMEOUT, need=("stsp",)).ok
     s = grasp(
         client, graph, SIDE, OTHER, 0, need=("mirror", "stsa"), recognitions=("mirror", "stsa")
     )
@@ -430,10 +284,12 @@ def test_bal_pf_killed_mid_grasp_is_started_again_and_the_graph_carries_on(
     assert all(alive(p) for p in after.values())
 
 
-def test_mns_up_stops_every_node_on_sigterm(graph):
-    pids = graph.pids()
-    assert set(pids) == {s.name for s in GRAPH}
-    graph.proc.send_signal(signal.SIGTERM)
-    assert graph.proc.wait(30) == 0
-    assert graph.wait_line(r"mns up: all nodes stopped", 5)
-    assert not [n for n, p in pids.items() if alive(p)]
+def test_mns_up_stops_every_node_on_sigterm(graph_run, tmp_path):
+    # a namespace of its own: the module's graph may be running on this domain
+    with graph_up(tmp_path, graph_run.path, extra=("--namespace", "sigterm")) as up:
+        pids = up.pids()
+        assert set(pids) == {s.name for s in GRAPH}
+        up.proc.send_signal(signal.SIGTERM)
+        assert up.proc.wait(30) == 0
+        assert up.wait_line(r"mns up: all nodes stopped", 5)
+        assert not [n for n, p in pids.items() if alive(p)]

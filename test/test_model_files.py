@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mns_ros.data.dataset import GRASPS, GraspDataset, grasp_index
+from mns_ros.body import GRASPS, grasp_index
+from mns_ros.data.dataset import GraspDataset
 from mns_ros.models.io import ModelFileError, load_npz, save_npz
 
 

@@ -4,7 +4,7 @@ grasps at least sometimes in physics (full success rates come from `mns motor ev
 import numpy as np
 import pytest
 
-from mns_ros.data.dataset import GRASPS
+from mns_ros.body import GRASPS, HOME
 from mns_ros.motor import executive as ex
 from mns_ros.motor import reach_training
 from mns_ros.motor.episode import run_grasp
@@ -57,10 +57,10 @@ def test_policy_rejects_bad_input(small):
     with pytest.raises(ValueError, match="call begin"):
         policy.step(np.zeros(16))
     policy.begin(
-        ex.ObjectInfo("power", np.array([-0.27, 0.11, 0.0]), np.array([0.026, 0.05])), ex.HOME
+        ex.ObjectInfo("power", np.array([-0.27, 0.11, 0.0]), np.array([0.026, 0.05])), HOME
     )
     with pytest.raises(ValueError, match="16 joint angles"):
         policy.step(np.zeros(7))
     with pytest.raises(ValueError, match="unknown grasp 'pinch'"):
-        policy.begin(ex.ObjectInfo("pinch", np.zeros(3), np.zeros(1)), ex.HOME)
+        policy.begin(ex.ObjectInfo("pinch", np.zeros(3), np.zeros(1)), HOME)
     assert set(GRASPS) == {"power", "side", "precision"}

@@ -13,13 +13,15 @@ import time
 import numpy as np
 import pytest
 from geometry_msgs.msg import Point
+from helpers import client_of
 from sensor_msgs.msg import JointState
 
+from mns_ros.client import ClientError, GraspStatus
 from mns_ros.nodes.gate import Final, SequenceGate, Step
 
 
-def node_argv(module: str, *params: str) -> list[str]:
-    argv = [sys.executable, "-m", f"mns_ros.nodes.{module}", "--ros-args"]
+def node_argv(executable: str, *params: str) -> list[str]:
+    argv = [sys.executable, "-m", "mns_ros.nodes", executable, "--ros-args"]
     for p in params:
         argv += ["-p", p]
     return argv
@@ -91,8 +93,8 @@ def test_camera_projects_as_the_dataset_was_made(graph_run):
     dataset rows made from the same trajectory (thesis rotation method, same eye, same
     rescaling) - so the live STSp sees what it was trained on."""
     from mns_ros.data.dataset import to_unit
-    from mns_ros.data.generate import perspective_pixels
     from mns_ros.nodes.camera import eye_of, retina_views
+    from mns_ros.pipeline.generate import perspective_pixels
     from mns_ros.sim import camera as cam
 
     ds = graph_run.dataset()
@@ -114,8 +116,8 @@ def test_camera_projects_as_the_dataset_was_made(graph_run):
 
 
 def test_commands_by_joint_name():
-    from mns_ros.nodes.arm_sim import command_targets
-    from mns_ros.nodes.convert import BadMessage
+    from mns_ros.nodes.errors import BadMessage
+    from mns_ros.nodes.messages import command_targets
 
     names = ["a", "b", "c"]
     q = command_targets(JointState(name=["c", "a"], position=[3.0, 1.0]), names, np.zeros(3))
@@ -167,9 +169,7 @@ def test_arm_sim_clock_follows_the_steps_and_its_services(processes, ros_node):
 
     from mns_ros.ros.qos import STREAM
 
-    processes(
-        sys.executable, "-m", "mns_ros.nodes.arm_sim", "--ros-args", "-p", "start_paused:=true"
-    )
+    processes(*node_argv("arm_sim", "start_paused:=true"))
     spin = lambda: ros_node.executor_for_test.spin_once(timeout_sec=0.02)
     clock, joints = [], []
     ros_node.create_subscription(
@@ -231,26 +231,14 @@ def test_arm_sim_clock_follows_the_steps_and_its_services(processes, ros_node):
     spin_until(lambda: 0 in clock[n:], "no /clock of zero after ~/reset")  # reset: back to zero
 
 
-def graph_client(graph_run, ros_node):
-    """A GraphClient on the test's node, spun by the test's executor."""
-    from mns_ros.ros.graph_client import GraphClient
-
-    return GraphClient(
-        ros_node,
-        graph_run.encoding().joint_names,
-        spin_once=lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t),
-    )
-
-
 def arm_and_motor(graph_run, processes, ros_node, *motor_params: str):
-    """arm_sim at 4x real time and cacla_motor with ``motor_params``; a GraphClient on them."""
+    """arm_sim at 4x real time and cacla_motor with ``motor_params``; a client of them."""
     processes(*node_argv("arm_sim", "real_time_factor:=4.0"))
     processes(
         *node_argv("cacla_motor", f"run_dir:={graph_run.path}", "home_steps:=2", *motor_params)
     )
-    client = graph_client(graph_run, ros_node)
-    assert not client.wait_connected(60, topics=["/mns/grasp_event", "/joint_states"])
-    assert not client.wait_matched(["arm_sim", "cacla_motor"], 60)
+    client = client_of(ros_node, graph_run)
+    client.wait_ready(60, nodes=["arm_sim", "cacla_motor"])
     return client
 
 
@@ -258,10 +246,10 @@ def test_without_the_simulator_a_grasp_request_is_refused_naming_it(graph_run, p
     """A motor node with no joint states refuses (asked again until the timeout, as a motor
     node just started would soon have them) and says where it expected them."""
     processes(*node_argv("cacla_motor", f"run_dir:={graph_run.path}"))
-    client = graph_client(graph_run, ros_node)
-    assert client.wait_for_motor(60)
-    with pytest.raises(RuntimeError) as refused:
-        client.request(0, 0, timeout=1.0)
+    client = client_of(ros_node, graph_run)
+    assert client.poll(client.motor_client.service_is_ready, 60)
+    with pytest.raises(ClientError) as refused:
+        client.request("power", "robot", timeout=1.0)
     assert str(refused.value) == (
         "cacla_motor refused the grasp: no joint states of the robot yet on "
         "joint_states (is arm_sim running?)"
@@ -272,7 +260,7 @@ def test_a_grasp_the_motor_node_gives_up_is_reported_with_its_reason(
     graph_run, processes, ros_node
 ):
     """Without the simulator's PlaceObject service the motor node abandons the grasp; the
-    GraphClient (as mns demo) hears why on /rosout instead of waiting for a RESULT."""
+    client (as mns demo) hears why on /rosout instead of waiting for a RESULT."""
     client = arm_and_motor(
         graph_run,
         processes,
@@ -280,12 +268,10 @@ def test_a_grasp_the_motor_node_gives_up_is_reported_with_its_reason(
         "place_object_service:=/nowhere/place_object",
         "service_timeout:=0.5",
     )
-    seq = client.request(0, 0, timeout=60)  # asked again until cacla_motor has joint states
-    assert client.wait_done(seq, 60) is None
-    assert client.abandoned.get(seq) == "no /nowhere/place_object service (is arm_sim running?)", (
-        client.abandoned
-    )
-    assert seq not in client.sequences or client.sequences[seq].start is None  # no START went out
+    r = client.grasp("power", timeout=60)  # asked again until cacla_motor has joint states
+    assert r.status is GraspStatus.ABANDONED, (r.status, r.reason)
+    assert r.reason == "no /nowhere/place_object service (is arm_sim running?)"
+    assert r.sequence is None or r.sequence.start is None  # no START went out
 
 
 def test_an_unanswered_placement_is_asked_again(graph_run, processes, ros_node):
@@ -321,10 +307,10 @@ def test_an_unanswered_placement_is_asked_again(graph_run, processes, ros_node):
         "service_retry:=0.5",
         "service_timeout:=3.0",
     )
-    seq = client.request(2, 0, timeout=60)
-    assert client.wait_done(seq, 60) is None
+    r = client.grasp("precision", timeout=60)
+    assert r.status is GraspStatus.ABANDONED, (r.status, r.reason)
     assert len(requests) >= 2 and all(r.grasp == 2 for r in requests)
     assert requests[0].position.x == requests[1].position.x and list(requests[0].size) == list(
         requests[1].size
     )
-    assert client.abandoned.get(seq) == "no pose of the placed object on arm/object_pose within 3 s"
+    assert r.reason == "no pose of the placed object on arm/object_pose within 3 s"

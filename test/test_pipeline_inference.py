@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from test_pipeline_run import train_tiny
 
-from mns_ros.data.dataset import PERSPECTIVES
+from mns_ros.body import PERSPECTIVES
 from mns_ros.data.synthetic import JOINT_RANGE, synthetic_dataset
 from mns_ros.models.kwta import kwta_indices
 from mns_ros.pipeline.evaluate import Codes

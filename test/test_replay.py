@@ -22,7 +22,6 @@ import os
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -30,14 +29,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from test_graph import Up, alive, diagnostics
+from helpers import MNS, alive, client_of, diagnostics_until, fast_params, graph_up
 
-from mns_ros.cli.demo import GRASP_NAMES, RECORD_TOPICS
-from mns_ros.nodes.graph import default_params_file
+from mns_ros.body import GRASPS
+from mns_ros.client import CODE_TOPICS, Sequence
+from mns_ros.client.demo import RECORD_TOPICS
 from mns_ros.pipeline.plumbing import TINY
-from mns_ros.ros.graph_client import STREAM_TOPICS, GraphClient, Sequence
+from mns_ros.ros.stamps import stamp_ns as ns
 
-MNS = str(Path(sys.executable).with_name("mns"))
+pytestmark = pytest.mark.graph
+RECORDED = {t if t.startswith("/") else "/" + t for t in RECORD_TOPICS}
+
 # The two ways to replay the visual input (docs/BAGS.md): the keypoints, which the camera
 # projects again, or the retina (/stsp/input) straight into STSp; with the joint states
 # (into F5) and the grasp events. Nodes started, topics played, playback rate.
@@ -53,68 +55,19 @@ REPLAYS = {
         "4",
     ),
 }
-OUTPUTS = ("/stsp/input",) + tuple("/" + t for t in STREAM_TOPICS) + ("/mns/recognition",)
+OUTPUTS = ("/stsp/input",) + tuple("/" + t for t in CODE_TOPICS) + ("/mns/recognition",)
 SELF, OTHER = 0, 1
 
 
-def ns(stamp) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
-def fast_params(tmp: Path) -> Path:
-    """The default parameters with a quicker simulator and motor node (as test_graph)."""
-    params = yaml.safe_load(open(default_params_file()))
-    params["/arm_sim"]["ros__parameters"]["real_time_factor"] = 4.0
-    params["/cacla_motor"]["ros__parameters"].update(home_steps=4, hold=0.4)
-    path = tmp / "mns.yaml"
-    path.write_text(yaml.safe_dump(params))
-    return path
-
-
-@contextmanager
-def graph_up(tmp: Path, run, only=None, params=None):
-    """`mns up` in the background until the block ends; every node it started is gone after."""
-    logs = tmp / "logs"
-    argv = [MNS, "up", "--run", str(run), "--log-dir", str(logs)]
-    argv += ["--only", ",".join(only)] if only else []
-    argv += ["--params", str(params)] if params else []
-    up = Up(argv)
-    up.log_dir = logs
-    try:
-        if not up.wait_line(r"all nodes up", 120):
-            pytest.fail(
-                "mns up did not bring the graph up:\n" + "\n".join(up.lines) + node_logs(up)
-            )
-        yield up
-    finally:
-        if up.proc.poll() is None:
-            up.proc.send_signal(signal.SIGTERM)
-            try:
-                up.proc.wait(30)
-            except subprocess.TimeoutExpired:
-                up.proc.kill()
-        for pid in up.pids().values():
-            if alive(pid):
-                os.kill(pid, signal.SIGKILL)
-
-
-def node_logs(up) -> str:
-    if not up.log_dir.is_dir():
-        return ""
-    return "".join(
-        f"\n--- {n}\n{(up.log_dir / n).read_text()[-1500:]}" for n in sorted(os.listdir(up.log_dir))
-    )
-
-
 def recorded_sequences(bag) -> dict[int, Sequence]:
-    """What the bag holds about each grasp, in the GraphClient's form."""
+    """What the bag holds about each grasp, in the client's form."""
     from mns_ros.bags.grasps import grasp_sequences
 
     out = {}
     for gs in grasp_sequences(bag, OUTPUTS):
         s = Sequence(gs.grasp.sequence_id, start=gs.grasp.start_event, end=gs.grasp.end_event)
         s.inputs = [m.message for m in gs.messages["/stsp/input"]]
-        for topic, key in STREAM_TOPICS.items():
+        for topic, key in CODE_TOPICS.items():
             s.codes[key] = [m.message for m in gs.messages["/" + topic]]
         s.recognitions = [m.message for m in gs.messages["/mns/recognition"]]
         out[s.seq] = s
@@ -210,14 +163,14 @@ def test_the_demo_bag_holds_what_the_demo_saw(demo_recording, mns):
         and meta["message_count"] == doc["message_count"]
     )
     counts = {t["name"]: t["count"] for t in doc["topics"]}
-    assert set(counts) == set(RECORD_TOPICS) and all(counts.values()), counts
+    assert set(counts) == RECORDED and all(counts.values()), counts
     assert [
         (g["sequence_id"], g["grasp"], g["actor"], g["perspective"], g["steps"], g["complete"])
         for g in doc["grasps"]
     ] == [
         (
             r["seq"],
-            GRASP_NAMES[r["grasp"]],
+            GRASPS[r["grasp"]],
             ("self", "other")[r["actor"]],
             r["perspective"],
             r["steps"],
@@ -275,9 +228,8 @@ def test_replaying_the_visual_input_reproduces_the_mirror_codes_and_recognitions
     recorded = recorded_sequences(bag)
     observed = [s for s in recorded.values() if s.actor == OTHER]
     assert len(observed) == 12 and len(recorded) == 18
-    spin = lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t)
     with graph_up(tmp_path, graph_run.path, only=nodes) as up:
-        client = GraphClient(ros_node, graph_run.encoding().joint_names, spin_once=spin)
+        client = client_of(ros_node, graph_run)
         outputs = [t for t in OUTPUTS if t not in played]  # of the graph, before playing
         assert client.poll(lambda: not client.unmatched(outputs), 30), client.unmatched(outputs)
         # Playback waits for a subscriber on every played topic; /clock has none in the
@@ -314,16 +266,14 @@ def test_replaying_the_visual_input_reproduces_the_mirror_codes_and_recognitions
         ).read_text()
         assert player.returncode == 0, (tmp_path / "play.log").read_text()
         for seq in recorded:
-            s = client.wait_done(
-                seq, 30, need=("stsp", "mirror", "stsa"), recognitions=("mirror", "stsa")
-            )
-            assert s is not None, f"sequence {seq} was not replayed in full\n{node_logs(up)}"
+            r = client.result(seq, 30, ("stsp", "mirror", "stsa"), ("mirror", "stsa"))
+            assert r.ok, f"sequence {seq} was not replayed in full: {r.reason}\n{up.node_logs()}"
         assert not any("exited" in line for line in up.lines), up.lines
 
     for seq, rec in recorded.items():
         rep = client.sequences[seq]
         assert differences(rec, rep) == [], (
-            f"sequence {seq} ({GRASP_NAMES[rec.start.grasp]}, actor {rec.actor})"
+            f"sequence {seq} ({GRASPS[rec.start.grasp]}, actor {rec.actor})"
         )
     # what the issue asks, spelled out: observed grasps' final mirror codes and recognitions ...
     for rec in observed:
@@ -420,31 +370,19 @@ def test_a_bag_trained_run_drives_the_graph(bag_run, ros_node, tmp_path):
     assert proc.returncode == 0, proc.stderr
     run = RunDir(out)
     mind = run.mind()
-    spin = lambda t: ros_node.executor_for_test.spin_once(timeout_sec=t)
     with graph_up(tmp_path, out, params=fast_params(tmp_path)) as up:
-        client = GraphClient(ros_node, run.encoding().joint_names, spin_once=spin)
-        assert not client.wait_connected(
-            30,
-            topics=[
-                "/mns/grasp_event",
-                "/stsp/input",
-                "/f5/mirror",
-                "/f5/code",
-                "/mns/recognition",
-                "/joint_states",
-            ],
-        )
-        assert not client.wait_matched([n for n in up.pids()], 30)
-        seq = client.request(1, OTHER, 180, timeout=30)  # a side grasp seen from 180 deg
-        s = client.wait_done(seq, 90, need=("mirror", "stsa"), recognitions=("mirror", "stsa"))
-        assert s is not None, node_logs(up)
+        client = client_of(ros_node, run)
+        client.wait_ready(30)
+        r = client.grasp("side", "demonstrator", 180, timeout=90, need=("mirror", "stsa"))
+        assert r.ok, f"{r.reason}{up.node_logs()}"
+        s = r.sequence
         offline = mind.observe(s.visual())
         assert list(s.final("mirror").active) == offline.mirror.tolist()
         assert s.final_recognition("mirror").grasp == offline.grasp_mirror
         assert s.final_recognition("stsa").grasp == offline.grasp_stsa
-        seq = client.request(2, SELF, 0, timeout=30)  # and one of its own
-        s = client.wait_done(seq, 90, need=("f5", "mirror"))
-        assert s is not None, node_logs(up)
+        r = client.grasp("precision", timeout=90, need=("f5", "mirror"), recognitions=())
+        assert r.ok, f"{r.reason}{up.node_logs()}"  # and one of its own
+        s = r.sequence
         assert (
             list(s.final("f5").active)
             == mind.f5.encode(mind.encoding.motor(client.motor_sequence(s))).tolist()
@@ -485,7 +423,9 @@ def demo_recording_to(tmp_path, run, bag, ros_node, *options: str):
     )
     demo.pids = {}
     try:
-        seen = diagnostics(ros_node, {}, 90, until=lambda d: len(d) >= 7 or demo.poll() is not None)
+        seen = diagnostics_until(
+            ros_node, {}, 90, until=lambda d: len(d) >= 7 or demo.poll() is not None
+        )
         demo.pids = {name: int(values["pid"]) for name, values in seen.items() if "pid" in values}
         assert len(demo.pids) == 7, (sorted(seen), (tmp_path / "demo.log").read_text())
         yield demo
@@ -550,9 +490,7 @@ def test_an_interrupted_demo_finishes_its_bag(graph_run, tmp_path, ros_node):
                 [c for c in reader.connections if c.topic == "/mns/grasp_event"]
             )
         ]
-    assert set(counts) == set(RECORD_TOPICS) and counts == {
-        t: i.count for t, i in opened.topics.items()
-    }
+    assert set(counts) == RECORDED and counts == {t: i.count for t, i in opened.topics.items()}
     assert (
         types["/mns/grasp_event"] == "mns_msgs/msg/GraspEvent"
         and types["/joint_states"] == "sensor_msgs/msg/JointState"

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from mns_ros.motor import executive as ex
+from mns_ros.motor.demonstrator import compare_with_rotation
 from mns_ros.sim import tasks
 from mns_ros.sim.arm import ArmSim
-from mns_ros.sim.demonstrator import compare_with_rotation
 
 
 def test_demonstrator_view_agrees_with_the_rotation_method():

@@ -9,7 +9,7 @@ from mns_ros.motor import executive as ex
 def test_snapshot_writes_eye_and_overview(tmp_path):
     from PIL import Image
 
-    from mns_ros.sim.snapshot import snapshot
+    from mns_ros.motor.snapshot import snapshot
 
     policy = ex.ExecutivePolicy(*ex.new_networks(2))
     out = tmp_path / "s.png"

@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..data.dataset import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES, GraspDataset, to_unit
+from ..body import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES
+from ..data.dataset import GraspDataset, to_unit
 from .grasps import GRASP_EVENT_TOPIC, GraspSequence, grasp_sequences
 from .reader import Bag, BagError, open_bag, read_messages
 

@@ -16,7 +16,7 @@ from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from ..data.dataset import GRASPS
+from ..body import GRASPS
 from .reader import Bag, BagError, BagMessage, open_bag, read_messages
 
 GRASP_EVENT_TOPIC = "/mns/grasp_event"

@@ -12,6 +12,16 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+
+from ..ros.diagnostics import match_values, status_array
 from .qos import playback_profile
 from .reader import Bag, BagError, message_classes
 
@@ -80,9 +90,6 @@ class Player:
         }
         self.clock_publisher = None
         if clock_hz is not None:
-            from rclpy.qos import QoSProfile, ReliabilityPolicy
-            from rosgraph_msgs.msg import Clock
-
             self._clock_class = Clock
             # reliable: matches reliable and best-effort /clock subscribers alike
             self.clock_publisher = node.create_publisher(
@@ -97,7 +104,6 @@ class Player:
         """A DiagnosticArray with this player's matches, keyed as the graph's nodes key
         theirs (``subscribers/<topic>``), so that a client can check that the player's
         publishers know every subscriber (ros/matching.py) before playback starts."""
-        from ..ros.diagnostics import match_values, status_array
 
         return status_array(self.node, {"state": state, **match_values(self.node)}, state)
 
@@ -111,7 +117,6 @@ class Player:
         ]
 
     def _publish_clock(self, bag_ns: int) -> None:
-        from builtin_interfaces.msg import Time
 
         msg = self._clock_class(
             clock=Time(sec=bag_ns // 1_000_000_000, nanosec=bag_ns % 1_000_000_000)
@@ -160,7 +165,6 @@ class Player:
 
     def wait_for_acks(self, timeout_s: float = 5.0) -> None:
         """Let reliable subscribers receive the last messages before the publishers go."""
-        from rclpy.duration import Duration
 
         for p in self.publishers.values():
             p.wait_for_all_acked(Duration(seconds=timeout_s))
@@ -178,8 +182,6 @@ def play(
 ) -> PlayStats:
     """Play ``bag`` from a node of its own (context of its own, no signal handlers: the
     caller decides when to stop). BagError for a bag or topic that cannot be played."""
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
 
     context = rclpy.Context()
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
@@ -206,8 +208,6 @@ def _wait_for_subscribers(
     has not matched within MATCH_GRACE_S once all topics have one (incompatible QoS) is
     named and not waited for. Meanwhile the player's matches go out on /diagnostics
     (:meth:`Player.status`), as its node's name."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.executors import SingleThreadedExecutor
 
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(player.node)

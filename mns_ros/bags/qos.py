@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import (
     Qos,
     QosDurability,
@@ -60,7 +61,6 @@ def describe(offers: Sequence[Qos]) -> str:
 
 def playback_profile(offers: Iterable[Qos], depth: int = PLAY_DEPTH):
     """The rclpy QoSProfile a player offers for a topic recorded with ``offers``."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     offers = list(offers)
     profile = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth)

@@ -18,10 +18,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
+from rclpy.serialization import deserialize_message
 from rosbags.interfaces import MessageDefinitionFormat, Qos
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.rosbag2.metadata import parse_qos
+from ruamel.yaml import YAML
 
+from ..ros.introspect import import_type
 from . import mcap_salvage
 from .types import UnknownTypeError, digest_of, registry
 
@@ -217,7 +220,6 @@ def _open_finished(path: Path) -> Bag:
 def _metadata_problem(path: Path) -> tuple[str | None, list[str]]:
     """(what is wrong with a bag's metadata.yaml, or None if it looks sound so that a
     failure to open the bag lies in its storage files; the storage file names it lists)."""
-    from ruamel.yaml import YAML
 
     meta = path / "metadata.yaml"
     try:
@@ -378,7 +380,6 @@ def read_raw(bag: Bag | str | Path, topics: Iterable[str] | None = None) -> Iter
 def message_classes(bag: Bag, topics: Iterable[str]) -> dict[str, type]:
     """The installed rclpy class of each topic's type, checked against the bag's type hash.
     BagError for a type that is not installed or was recorded with another definition."""
-    from ..ros.introspect import import_type
 
     classes: dict[str, type] = {}
     for topic in topics:
@@ -409,7 +410,6 @@ def read_messages(
 ) -> Iterator[BagMessage]:
     """(topic, type, timestamp ns, message) of ``topics`` (default all), in time order, each
     message deserialised into its installed rclpy class."""
-    from rclpy.serialization import deserialize_message
 
     bag = _as_bag(bag)
     selected = bag.select(topics)

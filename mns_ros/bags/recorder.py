@@ -19,6 +19,14 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+
+from ..ros.introspect import import_type
+from ..ros.waits import subscription_qos
 from .qos import describe, offered_qos
 from .types import UnknownTypeError, registry
 from .writer import BagWriter
@@ -88,7 +96,6 @@ class Recorder:
         self.gaps = SequenceGaps()
         self.error: str | None = None
         self._warned: dict[str, set[str]] = {}
-        from rclpy.clock import Clock, ClockType
 
         # wall-clock timers: with use_sim_time the node's clock stands still without /clock
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -139,8 +146,6 @@ class Recorder:
             self.log(f"not recording {topic}: {reason}")
 
     def _subscribe(self, topic: str, types: list[str]) -> None:
-        from ..ros.graph import subscription_qos
-        from ..ros.introspect import import_type
 
         if len(types) != 1:
             self._skip(topic, f"it carries {len(types)} types ({', '.join(types)})")
@@ -242,10 +247,6 @@ def record(
     signal handler in this process on Ctrl-C or SIGTERM), the recording ends as if
     stopped. Raises ValueError for a bad output path or option, RecordError when a named
     topic cannot be recorded (the bag is finished first)."""
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.parameter import Parameter
-    from rclpy.signals import SignalHandlerOptions
 
     stop = stop or threading.Event()
     writer = BagWriter(path, storage=storage, compression=compression)

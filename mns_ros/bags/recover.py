@@ -8,6 +8,8 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+from tqdm import tqdm
+
 from .reader import Bag, BagError, open_bag
 from .types import digest_of
 from .writer import BagWriter
@@ -46,7 +48,6 @@ def recover_bag(
                     msgdef=msgdef if digest else None,
                     digest=digest or None,
                 )
-            from tqdm import tqdm
 
             for m in tqdm(
                 old.raw(),

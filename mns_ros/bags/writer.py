@@ -21,6 +21,7 @@ from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlu
 from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 
+from .. import __version__
 from .types import TypeRegistry, registry
 
 METADATA_VERSION = 8
@@ -87,7 +88,6 @@ class BagWriter:
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         # A non-empty custom_data: rosbags writes 'custom_data: null' for an empty one, which
         # is not a map for the yaml-cpp readers of ros2 bag.
-        from .. import __version__
 
         self._writer.set_custom_data("mns_ros.version", __version__)
         self.connections: dict[str, Connection] = {}

@@ -7,6 +7,7 @@ A benchmark module ``mns_ros/bench/NAME.py`` defines
 - optionally ``add_arguments(parser)`` for its own options, ``rows(result)`` returning
   ``(figure, value, note)`` string triples for the printed table (default: every key and
   value), and a module docstring whose first line is the help text.
-Modules are imported when the command line is built: keep heavy imports (numpy, numba,
-mujoco, rclpy) inside ``run``. Names starting with ``_`` are not benchmarks.
+A module is imported only when its benchmark runs (``mns bench`` reads the docstrings
+from the source). ``run`` raises ValueError for a bad option (exit 2) and RuntimeError
+for a run that failed (exit 1). Names starting with ``_`` are not benchmarks.
 """

@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import sys
 
+import rclpy
+from mns_msgs.msg import Keypoints, SparseCode
+
+from ..ros.qos import STREAM
+from ..ros.spin import spin_until_stopped
+
 
 def main(argv=None) -> int:
-    import rclpy
-    from mns_msgs.msg import Keypoints, SparseCode
-
-    from ..ros.qos import STREAM
-    from ..ros.spin import spin_until_stopped
 
     topic_in, topic_out, kind = (argv or sys.argv[1:])[:3]
     rclpy.init()

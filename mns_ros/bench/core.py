@@ -17,7 +17,13 @@ import argparse
 import os
 import time
 
-from ..cli._args import positive_float, positive_int
+import numba
+import numpy as np
+
+from ..argtypes import positive_float, positive_int
+from ..models.bal import BAL
+from ..models.kwta import kwta
+from ..models.msom import MSOM, reference_train_step
 
 MSOM_FLOOR = 40_000.0
 SCHEDULE_FLOOR_S = 20 * 60.0
@@ -67,16 +73,12 @@ def _best(fn, seconds: float, min_calls: int = 3) -> float:
 
 def _sequences(rng, n: int, length: int, dim: int):
     """Smooth random walks in [-1, 1], like joint-angle or retina trajectories."""
-    import numpy as np
 
     steps = rng.normal(0, 0.15, (n, length, dim))
     return [np.clip(np.cumsum(s, axis=0) + rng.uniform(-0.5, 0.5, dim), -1, 1) for s in steps]
 
 
 def msom_figures(seconds: float) -> dict:
-    import numpy as np
-
-    from ..models.msom import MSOM, reference_train_step
 
     rng = np.random.default_rng(0)
     out = {}
@@ -114,7 +116,6 @@ def msom_figures(seconds: float) -> dict:
 
 
 def numpy_figures(seconds: float) -> dict:
-    import numpy as np
 
     rng = np.random.default_rng(1)
     n_in, n_out = SHAPE[1] + 1, SHAPE[2]  # the largest BAL matrix, W_HO
@@ -128,7 +129,6 @@ def numpy_figures(seconds: float) -> dict:
 
 
 def _codes(rng, n: int, dim: int):
-    from ..models.kwta import kwta
 
     return kwta(rng.random((n, dim)), K).astype(float)
 
@@ -147,9 +147,6 @@ def bal_epoch_times(
 ) -> tuple[float, float]:
     """(seconds of one training epoch, seconds of one evaluation of all nets on all pairs),
     each the fastest of repeated calls, on random k-WTA pair codes."""
-    import numpy as np
-
-    from ..models.bal import BAL
 
     rng = np.random.default_rng(2)
     X, Y = _codes(rng, n_pairs, SHAPE[0]), _codes(rng, n_pairs, SHAPE[2])
@@ -161,10 +158,6 @@ def bal_epoch_times(
 
 
 def bal_figures(nets: int, seconds: float, full_schedule: bool, every: int) -> dict:
-    import numba
-    import numpy as np
-
-    from ..models.bal import BAL
 
     threads = numba.get_num_threads()
     t_1, _ = bal_epoch_times(nets, 116, seconds, 1)

@@ -21,6 +21,25 @@ import os
 import tempfile
 import time
 
+import numpy as np
+import rclpy
+from geometry_msgs.msg import Point
+from mns_msgs.msg import GraspEvent, Keypoints, SparseCode
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+
+from ..body import HOME, PERSPECTIVES
+from ..client import ClientError, MnsClient
+from ..graph import GRAPH, select
+from ..paths import default_params_file, shipped_run_dir
+from ..pipeline.plumbing import plumbing_run
+from ..pipeline.rundir import RunDir, RunDirError
+from ..ros.launcher import GraphProcesses, start_and_wait
+from ..ros.procs import start_python, stop
+from ..ros.qos import EVENTS, STREAM
+from ..ros.stamps import stamp_ns, time_msg
+from ..sim.arm import ArmSim
+
 HOPS = 4
 FLOOR_MEDIAN_MS = 5.0
 FLOOR_P99_MS = 20.0
@@ -52,13 +71,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _run_dir(args, tmp: str):
-    from ..nodes._common import shipped_run_dir
-    from ..pipeline.rundir import RunDir
 
     path = args.run or shipped_run_dir()
     if args.run or os.path.isdir(path):
         return RunDir(path).validate(), "given" if args.run else "shipped"
-    from ..pipeline.plumbing import plumbing_run
 
     return plumbing_run(os.path.join(tmp, "run")), "tiny (made for the bench)"
 
@@ -66,10 +82,6 @@ def _run_dir(args, tmp: str):
 def _keypoints_track(n: int):
     """(n, 20, 3) keypoints of the demonstrator standing at 90 deg, its arm moving a little
     about its home posture - what the camera sees during an observed grasp."""
-    import numpy as np
-
-    from ..motor.executive import HOME
-    from ..sim.arm import ArmSim
 
     sim = ArmSim(demonstrator=True)
     sim.set_perspective(90.0)
@@ -83,7 +95,6 @@ def _keypoints_track(n: int):
 
 
 def _percentile(values, q):
-    import numpy as np
 
     return float(np.percentile(np.asarray(values), q))
 
@@ -92,9 +103,6 @@ class Chain:
     """Sends keypoints into a chain and times the answer with the same stamp."""
 
     def __init__(self, node, executor, topic_in: str, topic_out: str, events: bool):
-        from mns_msgs.msg import GraspEvent, Keypoints, SparseCode
-
-        from ..ros.qos import EVENTS, STREAM
 
         self.node, self.executor = node, executor
         self.pub = node.create_publisher(Keypoints, topic_in, STREAM)
@@ -111,9 +119,7 @@ class Chain:
 
     def _on_answer(self, msg) -> None:
         if not msg.final:
-            self.answers[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = (
-                time.perf_counter()
-            )
+            self.answers[stamp_ns(msg.header.stamp)] = time.perf_counter()
 
     def connected(self) -> bool:
         return (
@@ -123,7 +129,6 @@ class Chain:
         )
 
     def _event(self, phase: int, steps: int = 0) -> None:
-        from ..nodes._common import time_msg
 
         if self.pub_event is None:
             return
@@ -157,9 +162,6 @@ class Chain:
         self._event(1, len(track))
 
     def _ping(self, points, timeout: float) -> float | None:
-        from geometry_msgs.msg import Point
-
-        from ..nodes._common import time_msg
 
         msg = self._Keypoints(actor=1, perspective=90, sequence_id=0, step=0)
         msg.header.stamp = time_msg(self.t_ns)
@@ -175,18 +177,12 @@ class Chain:
 
 
 def _latency(args, rd, tmp: str) -> dict:
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
-    from ..nodes.graph import default_params_file, select
-    from ..ros.launcher import GraphProcesses, start_and_wait
-    from ..ros.procs import start_python, stop
 
     graph = GraphProcesses(
         select(["camera", "stsp", "bal_pf"]),
         os.path.join(tmp, "logs"),
         default_params_file(),
-        {n: {"run_dir": str(rd.path)} for n in ("camera", "stsp", "bal_pf")},
+        run_dir=str(rd.path),
     )  # defaults: pictures on
     relays = []
     rclpy.init()
@@ -234,17 +230,10 @@ def _latency(args, rd, tmp: str) -> dict:
 
 
 def _realtime(args, rd, tmp: str) -> dict:
-    import rclpy
-    from rosgraph_msgs.msg import Clock
-
-    from ..nodes.graph import GRAPH, RUN_DIR_NODES, default_params_file
-    from ..ros.graph_client import GraphClient
-    from ..ros.launcher import GraphProcesses, start_and_wait
-    from ..ros.qos import STREAM
-
-    overrides = {s.name: {"run_dir": str(rd.path)} for s in GRAPH if s.name in RUN_DIR_NODES}
-    overrides["arm_sim"] = {"real_time_factor": 0.0}
-    graph = GraphProcesses(GRAPH, os.path.join(tmp, "logs-rtf"), default_params_file(), overrides)
+    overrides = {"arm_sim": {"real_time_factor": 0.0}}
+    graph = GraphProcesses(
+        GRAPH, os.path.join(tmp, "logs-rtf"), default_params_file(), overrides, run_dir=str(rd.path)
+    )
     rclpy.init()
     node = rclpy.create_node(f"_mns_bench_rtf_{os.getpid()}")
     clock: list[tuple[float, float]] = []
@@ -257,14 +246,16 @@ def _realtime(args, rd, tmp: str) -> dict:
     grasps = 0
     try:
         start_and_wait(graph, node, 90.0)
-        client = GraphClient(node, rd.encoding().joint_names)
-        if client.wait_connected(60):
-            raise RuntimeError("the graph's topics did not connect within 60 s")
+        client = MnsClient(node=node, joint_names=rd.encoding().joint_names)
+        try:
+            client.wait_ready(60)
+        except ClientError as exc:
+            raise RuntimeError(str(exc)) from None
         clock.clear()
         t0 = time.perf_counter()
         while time.perf_counter() - t0 < args.seconds:
-            seq = client.request(grasps % 3, 1, (0, 90, 180, 270)[grasps % 4], timeout=30)
-            client.wait_done(seq, 60, need=())
+            p = PERSPECTIVES[grasps % 4]
+            client.grasp(grasps % 3, "demonstrator", p, timeout=60, need=(), recognitions=())
             grasps += 1
         dead = graph.dead()
         if dead:
@@ -280,22 +271,16 @@ def _realtime(args, rd, tmp: str) -> dict:
 
 
 def run(args: argparse.Namespace) -> dict:
-    from ..cli._errors import CliError
-    from ..pipeline.rundir import RunDirError
-
     if args.samples < 10 or args.seconds <= 0:
-        raise CliError("--samples must be >= 10 and --seconds > 0")
+        raise ValueError("--samples must be >= 10 and --seconds > 0")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     with tempfile.TemporaryDirectory(prefix="mns_bench_graph-") as tmp:
         try:
             rd, which = _run_dir(args, tmp)
         except RunDirError as exc:
-            raise CliError(str(exc)) from None
-        try:
-            result = _latency(args, rd, tmp)
-            result.update(_realtime(args, rd, tmp))
-        except RuntimeError as exc:
-            raise CliError(str(exc), code=1) from None
+            raise ValueError(str(exc)) from None
+        result = _latency(args, rd, tmp)
+        result.update(_realtime(args, rd, tmp))
     result.update(
         hops=HOPS,
         run=which,

@@ -15,7 +15,13 @@ from __future__ import annotations
 import argparse
 import time
 
+import mujoco
 import numpy as np
+
+from ..body import HOME
+from ..sim import kinematics as kin
+from ..sim import tasks
+from ..sim.arm import ArmSim
 
 FLOOR_REALTIME = 10.0
 FLOOR_OVERHEAD = 0.20
@@ -40,10 +46,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _holding_sim():
-    from ..motor.executive import HOME
-    from ..sim import kinematics as kin
-    from ..sim import tasks
-    from ..sim.arm import ArmSim
 
     sim = ArmSim()
     pl = tasks.Placement("power", tasks.WORKSPACE_CENTRE, (0.026, 0.05), 0.0)
@@ -70,7 +72,6 @@ def _holding_sim():
 
 
 def run(args: argparse.Namespace) -> dict:
-    import mujoco
 
     sim, closure, q_l = _holding_sim()
     m, d = sim.model, sim.data

@@ -34,10 +34,10 @@ def ros_round_trips(timeout: float) -> list[tuple[str, bool, str]]:
     import rclpy
 
     from ..ros.cli_node import cli_node
-    from ..ros.graph import poll_until, subscription_qos
     from ..ros.introspect import import_type
     from ..ros.procs import start_python, stop
     from ..ros.samples import MNS_MSG_TYPES, same_message, sample_message
+    from ..ros.waits import poll_until, subscription_qos
 
     results = []
     with cli_node("check") as node:

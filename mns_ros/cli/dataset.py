@@ -6,7 +6,7 @@ import argparse
 import json
 import os
 
-from ._args import positive_int
+from ..argtypes import positive_int
 from ._errors import CliError
 
 ORDER = 25
@@ -91,10 +91,10 @@ def _load(path: str):
 def run_generate(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from ..data.dataset import GRASPS
-    from ..data.generate import generate
+    from ..body import GRASPS
     from ..models.io import ModelFileError
     from ..motor.train import load_policy
+    from ..pipeline.generate import generate
 
     model = args.model or default_model()
     try:

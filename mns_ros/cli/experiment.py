@@ -16,7 +16,7 @@ import json
 import os
 import sys
 
-from ._args import positive_float, positive_int
+from ..argtypes import positive_float, positive_int
 from ._errors import CliError
 
 ORDER = 40

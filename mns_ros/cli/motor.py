@@ -6,7 +6,7 @@ import argparse
 import json
 import os
 
-from ._args import positive_int
+from ..argtypes import positive_int
 from ._errors import CliError
 
 ORDER = 20

@@ -7,7 +7,7 @@ import argparse
 import signal
 import threading
 
-from ._args import positive_float
+from ..argtypes import positive_float
 from ._errors import CliError
 
 ORDER = 62

@@ -10,7 +10,7 @@ import signal
 import threading
 import time
 
-from ._args import positive_float
+from ..argtypes import positive_float
 from ._errors import CliError
 
 ORDER = 60

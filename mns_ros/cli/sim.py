@@ -43,8 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run_snapshot(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from ..models.io import ModelFileError
+    from ..motor.snapshot import snapshot
     from ..motor.train import load_policy
-    from ..sim.snapshot import snapshot
     from .dataset import default_model
 
     if not args.out.lower().endswith(".png"):

@@ -9,7 +9,7 @@ import sys
 import time
 from collections import deque
 
-from ._args import positive_float, positive_int
+from ..argtypes import positive_float, positive_int
 from ._errors import CliError
 
 ORDER = 80
@@ -119,8 +119,8 @@ def _absolute(topic: str) -> str:
 
 
 def _resolve_type(node, topic: str, timeout: float | None, given: str | None = None) -> type:
-    from ..ros.graph import poll_until, topic_types
     from ..ros.introspect import UnknownTypeError, import_type
+    from ..ros.waits import poll_until, topic_types
 
     if given:
         try:
@@ -157,7 +157,7 @@ def _domain() -> str:
 
 def cmd_list(args: argparse.Namespace) -> int:
     from ..ros.cli_node import cli_node
-    from ..ros.graph import poll_until
+    from ..ros.waits import poll_until
 
     with cli_node("topic_list") as node:
         # The graph only grows while discovery runs; take what is there after spin-time.
@@ -173,7 +173,7 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def cmd_info(args: argparse.Namespace) -> int:
     from ..ros.cli_node import cli_node
-    from ..ros.graph import poll_until, topic_types
+    from ..ros.waits import poll_until, topic_types
 
     topic = _absolute(args.topic)
     with cli_node("topic_info") as node:
@@ -200,8 +200,8 @@ def cmd_echo(args: argparse.Namespace) -> int:
     import rclpy
 
     from ..ros.cli_node import cli_node
-    from ..ros.graph import subscription_qos
     from ..ros.introspect import message_to_yaml
+    from ..ros.waits import subscription_qos
 
     topic = _absolute(args.topic)
     wanted = 1 if args.once else args.count
@@ -271,7 +271,7 @@ def cmd_hz(args: argparse.Namespace) -> int:
     import rclpy
 
     from ..ros.cli_node import cli_node
-    from ..ros.graph import subscription_qos
+    from ..ros.waits import subscription_qos
 
     topic = _absolute(args.topic)
     rates = RateWindow(args.window)
@@ -308,8 +308,8 @@ def cmd_pub(args: argparse.Namespace) -> int:
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     from ..ros.cli_node import cli_node
-    from ..ros.graph import poll_until
     from ..ros.introspect import UnknownTypeError, import_type, set_fields
+    from ..ros.waits import poll_until
 
     topic = _absolute(args.topic)
     try:

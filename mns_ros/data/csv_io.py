@@ -24,7 +24,8 @@ import os
 
 import numpy as np
 
-from .dataset import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES, GraspDataset
+from ..body import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES
+from .dataset import GraspDataset
 
 MOTOR, VISUAL, RANGES, META = "motor.csv", "visual.csv", "ranges.csv", "meta.json"
 RETINA_NAMES = tuple(f"{c}{k}" for k in range(N_RETINA // 2) for c in ("u", "v"))

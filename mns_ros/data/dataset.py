@@ -16,13 +16,8 @@ from typing import Any, Iterator, Sequence
 
 import numpy as np
 
+from ..body import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES
 from ..models.io import ModelFileError, load_npz, save_npz
-
-GRASPS = ("power", "side", "precision")
-PERSPECTIVES = (0, 90, 180, 270)
-N_JOINTS = 16
-N_POINTS = 20
-N_RETINA = 2 * N_POINTS
 
 KIND = "grasp_dataset"
 VERSION = 1
@@ -37,14 +32,6 @@ def to_unit(values, ranges) -> np.ndarray:
     r = np.asarray(ranges, dtype=np.float64)
     out = 2.0 * (np.asarray(values, dtype=np.float64) - r[:, 0]) / (r[:, 1] - r[:, 0]) - 1.0
     return np.clip(out, -1.0, 1.0).astype(np.float32)
-
-
-def grasp_index(name: str) -> int:
-    """Index of a grasp name; ValueError naming the allowed ones otherwise."""
-    try:
-        return GRASPS.index(name)
-    except ValueError:
-        raise ValueError(f"unknown grasp '{name}'; expected one of {', '.join(GRASPS)}") from None
 
 
 @dataclass

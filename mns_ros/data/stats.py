@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dataset import GRASPS, GraspDataset
+from ..body import GRASPS
+from .dataset import GraspDataset
 
 
 def _diversity(finals: np.ndarray, grasp: np.ndarray) -> dict:

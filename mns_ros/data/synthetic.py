@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dataset import GRASPS, N_JOINTS, N_POINTS, PERSPECTIVES, GraspDataset
+from ..body import GRASPS, N_JOINTS, N_POINTS, PERSPECTIVES
+from .dataset import GraspDataset
 
 JOINT_NAMES = (
     "shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_prosup",

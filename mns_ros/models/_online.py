@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 
+import numba
 import numpy as np
+from tqdm import tqdm
 
 
 def positive_int(name, value) -> int:
@@ -49,7 +51,6 @@ def check_patterns(X, Y, n_x: int, n_y: int) -> tuple[np.ndarray, np.ndarray]:
 @contextmanager
 def numba_threads(threads: int | None):
     """Run the enclosed compiled calls on ``threads`` threads (None: all numba has)."""
-    import numba
 
     if threads is None:
         yield
@@ -103,8 +104,6 @@ def train_loop(
     chunk = 1 if callback is not None else int(np.clip(3e9 / max(cost, 1.0), 1, 2000))
     bar = None
     if progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=epochs, desc=desc, unit="epoch", leave=False, dynamic_ncols=True)
     done = 0
     try:

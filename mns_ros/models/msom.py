@@ -30,6 +30,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
+from tqdm import tqdm
 
 from . import _msom_kernels as K
 from .io import ModelFileError, load_npz, save_npz
@@ -372,6 +373,5 @@ def reference_train_step(
 def _progress(total: int, desc: str, enabled: bool):
     if not enabled:
         return None
-    from tqdm import tqdm
 
     return tqdm(total=total, desc=desc, unit="epoch", leave=False, dynamic_ncols=True)

@@ -41,6 +41,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
+from tqdm import tqdm
 
 from ._online import positive_float, positive_int, rng_state_restore
 from .io import ModelFileError, load_npz, save_npz
@@ -226,8 +227,6 @@ class STSa:
         history = []
         bar = None
         if progress:
-            from tqdm import tqdm
-
             bar = tqdm(
                 total=epochs, desc=f"STSa {self.rows}x{self.cols}", unit="epoch", leave=False
             )

@@ -8,12 +8,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..body import HOME, N_ARM
 from ..sim import tasks
 from ..sim.arm import ArmSim
-from .executive import ExecutivePolicy, ObjectInfo
+from .executive import HI, LO, ExecutivePolicy, ObjectInfo
 
 LIFT_MIN = 0.05  # m above the object's resting height
 HOLD_MIN = 1.0  # s held at or above LIFT_MIN after the sequence ends
+START_NOISE_DEG = 10.0  # start postures: home +- this per arm joint
+
+
+def start_posture(rng: np.random.Generator) -> np.ndarray:
+    """A start posture near home: each arm joint moved by up to START_NOISE_DEG."""
+    q = HOME.copy()
+    noise = np.radians(START_NOISE_DEG)
+    q[:N_ARM] += rng.uniform(-noise, noise, N_ARM)
+    return np.clip(q, LO, HI)
+
+
 SIZE_DIMS = {"power": 2, "side": 3, "precision": 1}
 
 
@@ -57,8 +69,6 @@ def run_grasp(
     """Place the object, run the grasp sequence to its end, hold ``hold`` seconds, and
     judge it: lifted >= 5 cm and held >= 1 s (``hold`` >= HOLD_MIN) counts as success.
     ``on_step(phase, sim)`` is called after every control step of the sequence."""
-    from .executive import HOME
-
     if reset:
         sim.reset(HOME if start is None else start)
     elif start is not None:

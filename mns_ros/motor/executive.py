@@ -41,13 +41,13 @@ from typing import Any
 
 import numpy as np
 
-from ..data.dataset import GRASPS, grasp_index
+from ..body import GRASPS, N_ARM, N_JOINTS, grasp_index
 from ..models.cacla import CACLA
 from ..models.io import ModelFileError, load_npz, save_npz
 from ..sim import kinematics as kin
 from ..sim import tasks
 
-N_ARM, N_HAND = kin.N_ARM, kin.N_MOTORS - kin.N_ARM
+N_ARM, N_HAND = N_ARM, N_JOINTS - N_ARM
 LO, HI = kin.JOINT_RANGE[:, 0], kin.JOINT_RANGE[:, 1]
 DQ_ARM = 0.15  # rad per control step at |a| = 1, far from the target
 DQ_APPROACH = 0.04  # at most this during the approach: the hand comes in slowly
@@ -66,12 +66,6 @@ TOLERANCE = {"reach": (0.012, 0.12), "approach": (0.0025, 0.05), "lift": (0.012,
 TARGET_OF = {"reach": "pregrasp", "approach": "grasp", "lift": "lift"}
 PRESHAPE_STEPS = 6  # the hand reaches its pre-shape over this many reach steps
 LIFT_RATE = 0.02  # m per step: the lift target rises from the grasp pose to 8 cm
-
-# The robot's starting posture ("home"): the hand 14 cm above the table to the right of
-# the workspace (root (-0.21, 0.27, 0.09)), so that reaching paths come from the side and
-# from above instead of sweeping through the objects.
-HOME_DEG = (5.0, 31.0, -37.0, 86.0, 2.0, 10.0, -16.0, 0, 10, 0, 0, 0, 0, 0, 0, 0)
-HOME = np.radians(np.asarray(HOME_DEG, dtype=float))
 
 
 def rescale(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -245,8 +239,8 @@ class ExecutivePolicy:
         if ep is None:
             raise ValueError("no grasp begun: call begin() first")
         q = np.asarray(q, dtype=float)
-        if q.shape != (kin.N_MOTORS,):
-            raise ValueError(f"q must be {kin.N_MOTORS} joint angles, got shape {q.shape}")
+        if q.shape != (N_JOINTS,):
+            raise ValueError(f"q must be {N_JOINTS} joint angles, got shape {q.shape}")
         if ep.phase == "done":
             return ep.cmd.copy()
         self._advance_phase(q)

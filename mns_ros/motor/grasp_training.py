@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..data.dataset import GRASPS
+from ..body import GRASPS, HOME
 from ..sim import tasks
 from ..sim.arm import ArmSim
 from . import executive as ex
@@ -60,7 +60,7 @@ def grasp_episode(
     rng: np.random.Generator,
     learn: bool = True,
 ) -> dict:
-    start = ex.HOME.copy()
+    start = HOME.copy()
     start[: ex.N_ARM] += rng.uniform(-np.radians(10), np.radians(10), ex.N_ARM)
     start = np.clip(start, ex.LO, ex.HI)
     # where the reach network would bring the arm (kinematic), then physics from there

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..data.dataset import GRASPS
+from ..body import GRASPS, HOME
 from ..models.cacla import CACLA
 from ..sim import kinematics as kin
 from ..sim import model as mdl
@@ -94,7 +94,7 @@ def run_batch(net: CACLA, rng: np.random.Generator, n: int, learn: bool, explore
     at the grasp target (end of the approach phase) and the mean reward."""
     g, P, R, point, pre = _sample_targets(rng, n)
     q = np.clip(
-        ex.HOME[: ex.N_ARM] + rng.uniform(-START_NOISE, START_NOISE, (n, ex.N_ARM)),
+        HOME[: ex.N_ARM] + rng.uniform(-START_NOISE, START_NOISE, (n, ex.N_ARM)),
         ex.LO[: ex.N_ARM],
         ex.HI[: ex.N_ARM],
     )

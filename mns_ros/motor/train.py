@@ -13,13 +13,14 @@ import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from tqdm import tqdm
 
-from ..data.dataset import GRASPS
+from ..body import GRASPS
 from ..sim import tasks
 from ..sim.arm import ArmSim
 from . import executive as ex
 from . import grasp_training, reach_training
-from .episode import run_grasp
+from .episode import run_grasp, start_posture
 
 POLICY_FILE = "executive.npz"
 TRAINING_FILE = "training.json"
@@ -52,7 +53,6 @@ def policy_path(directory: str) -> str:
 
 
 def train(profile: Profile, out_dir: str, progress: bool = True) -> dict:
-    from tqdm import tqdm
 
     os.makedirs(out_dir, exist_ok=True)
     rng = np.random.default_rng(profile.seed)
@@ -109,10 +109,10 @@ def train(profile: Profile, out_dir: str, progress: bool = True) -> dict:
 
 
 def plot_curves(summary: dict, path: str) -> None:
-    import matplotlib
+    import matplotlib  # noqa: PLC0415 - pictures only when asked (mns --help imports this)
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6))
     rc = summary["reach_curve"]
@@ -157,9 +157,6 @@ def evaluate(
 ) -> dict:
     """Deterministic grasps of ``trials`` fresh placements per type (a seed stream apart
     from training's). Success: lifted >= 5 cm and held >= 1 s."""
-    from tqdm import tqdm
-
-    from ..data.generate import start_posture
 
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")

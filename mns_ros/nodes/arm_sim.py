@@ -20,6 +20,7 @@ from __future__ import annotations
 import time
 from collections import deque
 
+import mujoco
 import numpy as np
 from geometry_msgs.msg import Point, PoseStamped
 from mns_msgs.msg import Keypoints
@@ -28,13 +29,14 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
-from ..data.dataset import GRASPS, PERSPECTIVES
-from ..ros.qos import STREAM
-from ._common import seconds_to_ns, time_msg
-from .base import MnsNode, Param, run
-from .convert import BadMessage
+from ..body import ACTORS, GRASPS, HOME, PERSPECTIVES
+from ..graph import node
+from ..ros.stamps import seconds_to_ns, time_msg
+from ..sim.arm import ArmSim
+from ..sim.tasks import SIZE_RANGES, WORKSPACE_X, WORKSPACE_Y
+from .messages import command_targets
+from .node import MnsNode, run
 
-ACTORS = ("self", "other")
 TOPIC_PREFIX = {"self": "", "other": "demonstrator/"}
 FRAMES = {"self": "world", "other": "demonstrator/base"}  # the actors' root frames
 OBJECT_TOPIC = {"self": "arm/object_pose", "other": "demonstrator/object_pose"}
@@ -42,71 +44,22 @@ REACH_MARGIN = 0.03  # m beyond the task's placement ranges that is still in rea
 MAX_STEPS = 100_000  # per ~/step call
 
 
-def command_targets(msg: JointState, names, current: np.ndarray) -> np.ndarray:
-    """The 16 targets after a command: the named joints set, the others kept. BadMessage
-    for unknown names, a length mismatch or non-finite values."""
-    if len(msg.position) != len(msg.name):
-        raise BadMessage(
-            "wrong_length", f"command has {len(msg.name)} names but {len(msg.position)} positions"
-        )
-    index = {n: i for i, n in enumerate(names)}
-    unknown = [n for n in msg.name if n not in index]
-    if unknown:
-        raise BadMessage(
-            "unknown_joint_names",
-            f"command names unknown joint(s) {', '.join(unknown[:4])}; "
-            f"the arm's are {', '.join(names[:3])}, ...",
-        )
-    if not msg.name:
-        raise BadMessage("wrong_length", "command names no joint")
-    q = np.asarray(msg.position, dtype=np.float64)
-    if not np.isfinite(q).all():
-        raise BadMessage("nan", "command holds NaN or infinite positions")
-    out = current.copy()
-    out[[index[n] for n in msg.name]] = q
-    return out
-
-
 class ArmSimNode(MnsNode):
-    DEFAULT_NAME = "arm_sim"
-    PARAMS = (
-        Param("demonstrator", True, "put the demonstrator (the other agent) in the scene"),
-        Param("substeps", 40, "mj_step calls per control step (x 2 ms)", range=(1, 1000)),
-        Param(
-            "real_time_factor",
-            1.0,
-            "simulated seconds per wall second; 0: as fast as possible",
-            range=(0.0, 1000.0),
-        ),
-        Param("start_paused", False, "start paused (advance with ~/step)"),
-    )
-
-    def __init__(self, name: str | None = None, **kwargs):
-        super().__init__(name or self.DEFAULT_NAME, **kwargs)
-        from ..motor.executive import HOME
-        from ..sim.arm import ArmSim
-
+    def __init__(self, **kwargs):
+        super().__init__(node("arm_sim"), **kwargs)
         self.home = HOME
         self.sim = ArmSim(demonstrator=self.p.demonstrator, substeps=self.p.substeps)
         self.sim.reset(HOME)
         self.actors = ACTORS if self.p.demonstrator else ACTORS[:1]
         self.names = list(self.sim.joint_names)
         self.paused = self.p.start_paused
-        self.pub_clock = self.create_publisher(Clock, "/clock", STREAM)
-        self.pub_joints = {
-            a: self.create_publisher(JointState, f"{TOPIC_PREFIX[a]}joint_states", STREAM)
-            for a in self.actors
-        }
-        self.pub_object = {
-            a: self.create_publisher(PoseStamped, OBJECT_TOPIC[a], STREAM) for a in self.actors
-        }
-        self.pub_keypoints = self.create_publisher(Keypoints, "arm/keypoints", STREAM)
+        self.pub_clock = self.publisher("clock")
+        self.pub_joints = {a: self.publisher(f"{TOPIC_PREFIX[a]}joint_states") for a in self.actors}
+        self.pub_object = {a: self.publisher(OBJECT_TOPIC[a]) for a in self.actors}
+        self.pub_keypoints = self.publisher("arm/keypoints")
         for a in self.actors:
-            self.create_subscription(
-                JointState,
-                f"{TOPIC_PREFIX[a]}arm/command",
-                lambda m, a=a: self._on_command(a, m),
-                STREAM,
+            self.subscription(
+                f"{TOPIC_PREFIX[a]}arm/command", lambda m, a=a: self._on_command(a, m)
             )
         self.create_service(Trigger, "~/reset", self._reset)
         self.create_service(SetBool, "~/pause", self._pause)
@@ -155,8 +108,6 @@ class ArmSimNode(MnsNode):
                 self.pub_object[a].publish(self._object_pose(a, stamp))
 
     def _object_pose(self, actor: str, stamp) -> PoseStamped:
-        import mujoco
-
         p, R = self.sim.object_in_actor_frame(actor)
         q = np.empty(4)
         mujoco.mju_mat2Quat(q, np.ascontiguousarray(R).ravel())
@@ -230,8 +181,6 @@ class ArmSimNode(MnsNode):
         if problem:
             response.success, response.message = False, problem
             return response
-        from ..sim.tasks import SIZE_RANGES
-
         grasp = GRASPS[request.grasp]
         actor = ACTORS[request.actor]
         size = (
@@ -262,8 +211,6 @@ class ArmSimNode(MnsNode):
         return response
 
     def _check_place(self, r: PlaceObject.Request) -> str | None:
-        from ..sim.tasks import SIZE_RANGES, WORKSPACE_X, WORKSPACE_Y
-
         if r.grasp >= len(GRASPS):
             return f"grasp {r.grasp}: expected 0..{len(GRASPS) - 1}"
         if r.actor >= len(ACTORS):
@@ -295,7 +242,7 @@ class ArmSimNode(MnsNode):
 
 
 def main(args=None) -> int:
-    return run(ArmSimNode, args)
+    return run(ArmSimNode, "arm_sim", args)
 
 
 if __name__ == "__main__":

@@ -15,24 +15,17 @@ from __future__ import annotations
 
 import numpy as np
 from mns_msgs.msg import SparseCode
-from sensor_msgs.msg import Image
 
-from ..ros.qos import IMAGES, STREAM
-from ._common import RUN_DIR, activity_params, loading, run_dir
-from .base import MnsNode, run
-from .convert import activity_image, code_active, make_code
+from ..graph import node
+from .messages import activity_image, code_active, make_code
+from .node import MnsNode, run
+from .run_dir import load_run, loading
 
 
 class BalPfNode(MnsNode):
-    DEFAULT_NAME = "bal_pf"
-    PARAMS = (
-        RUN_DIR,
-        *activity_params("x^B (mirror) and y^F (expected)", "f5/mirror/activity"),
-    )
-
-    def __init__(self, name: str | None = None, **kwargs):
-        super().__init__(name or self.DEFAULT_NAME, **kwargs)
-        rd = run_dir(self)
+    def __init__(self, **kwargs):
+        super().__init__(node("bal_pf"), **kwargs)
+        rd = load_run(self.p.run_dir)
         with loading():
             self.mind = rd.mind()
         f5, stsp = self.mind.f5.msom, self.mind.stsp.msom
@@ -40,15 +33,11 @@ class BalPfNode(MnsNode):
         self.stsp_shape = (stsp.rows, stsp.cols, self.mind.stsp.k)
         self.mind.mirror(np.arange(self.mind.stsp.k))  # warm up before the first grasp
         self.mind.expected_visual(np.arange(self.mind.f5.k))
-        self.pub_mirror = self.create_publisher(SparseCode, "f5/mirror", STREAM)
-        self.pub_expected = self.create_publisher(SparseCode, "stsp/expected", STREAM)
-        self.pub_image = (
-            self.create_publisher(Image, "f5/mirror/activity", IMAGES)
-            if self.p.activity_image
-            else None
-        )
-        self.create_subscription(SparseCode, "stsp/code", self._on_stsp, STREAM)
-        self.create_subscription(SparseCode, "f5/code", self._on_f5, STREAM)
+        self.pub_mirror = self.publisher("f5/mirror")
+        self.pub_expected = self.publisher("stsp/expected")
+        self.pub_image = self.publisher("f5/mirror/activity") if self.p.activity_image else None
+        self.subscription("stsp/code", self._on_stsp)
+        self.subscription("f5/code", self._on_f5)
         pf = self.mind.pf
         self.get_logger().info(f"PF BAL {pf.n_x}-{pf.n_h}-{pf.n_y} from {rd.path}")
 
@@ -100,7 +89,7 @@ class BalPfNode(MnsNode):
 
 
 def main(args=None) -> int:
-    return run(BalPfNode, args)
+    return run(BalPfNode, "bal_pf", args)
 
 
 if __name__ == "__main__":

@@ -3,27 +3,18 @@ actors (:class:`mns_ros.motor.executive.ExecutivePolicy`) drive the robot's arm,
 demonstrator's, through one grasp on request, and announce the sequence.
 
 ``~/request_grasp`` (mns_msgs/RequestGrasp) accepts one grasp at a time and answers at
-once with its sequence id. Then, one control step per joint state of the acting arm:
-1. home: the arm is sent to its home posture for ``home_steps`` steps;
-2. the object is placed (``/arm_sim/place_object``; for the demonstrator, where it
-   stands; sent again after ``service_retry`` s without an answer) and left to settle for
-   ``settle_steps`` steps;
-3. the policy begins on the object as the arm sees it (``arm/object_pose``, in the
-   actor's own frame; the first pose stamped after the placement) and the measured
-   posture s_0; each state s_k gives the next targets on ``arm/command``
-   (``demonstrator/arm/command``) until the policy is done;
-   ``mns/grasp_event`` START is stamped with s_1, END with the last state s_n and
-   ``steps`` = n: the sequence is the states s_1..s_n, exactly the rows the dataset
-   records (mns_ros.motor.episode.run_grasp);
-4. the object is held for ``hold`` seconds and the grasp judged: RESULT with success
-   (lifted >= 5 cm and held >= 1 s).
+once with its sequence id; then :class:`mns_ros.motor.job.GraspJob` runs it, one control
+step per joint state of the acting arm (its docstring has the phases), and this node
+carries out what the job asks: joint targets on ``arm/command`` (``demonstrator/arm/
+command``), the object placed through the simulator's PlaceObject service, START, END
+and RESULT on ``mns/grasp_event``. A grasp given up is a fixed-form warning on /rosout
+(mns_ros.ros.motor_reports.ABANDONED) that clients read.
 """
 
 from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -31,17 +22,25 @@ from mns_msgs.msg import GraspEvent
 from mns_msgs.srv import PlaceObject, RequestGrasp
 from sensor_msgs.msg import JointState
 
-from ..data.dataset import GRASPS, PERSPECTIVES
+from ..body import ACTORS, GRASPS, JOINT_NAMES, PERSPECTIVES
+from ..graph import ACTOR_TOPICS, node
+from ..models.io import ModelFileError
+from ..motor.executive import ExecutivePolicy
+from ..motor.job import Abandon, Command, Event, GraspJob, JobConfig, Place
+from ..paths import default_motor_dir, resolve_run_dir
 from ..ros.motor_reports import ABANDONED, NOT_READY
-from ..ros.qos import EVENTS, STREAM
-from ._common import resolve_run_dir, time_msg
-from .base import MnsNode, Param, StartupError, run
-from .convert import joint_positions, stamp_ns
+from ..ros.stamps import stamp_ns, time_msg
+from ..sim import tasks
+from .errors import StartupError
+from .messages import joint_positions
+from .node import MnsNode, run
 
-ACTORS = ("self", "other")
-PREFIX = {"self": "", "other": "demonstrator/"}
-OBJECT_TOPIC = {"self": "arm/object_pose", "other": "demonstrator/object_pose"}
 POLICY_FILE = "executive.npz"
+PHASES = {
+    "start": GraspEvent.PHASE_START,
+    "end": GraspEvent.PHASE_END,
+    "result": GraspEvent.PHASE_RESULT,
+}
 
 
 def policy_path(policy: str, run_dir: str) -> str:
@@ -52,13 +51,11 @@ def policy_path(policy: str, run_dir: str) -> str:
         p = os.path.abspath(os.path.expanduser(policy))
         return os.path.join(p, POLICY_FILE) if os.path.isdir(p) else p
     run = resolve_run_dir(run_dir)
-    candidates = [os.path.join(run, POLICY_FILE), os.path.join(run, "level1", "motor", POLICY_FILE)]
-    try:
-        from ..cli.dataset import default_model
-
-        candidates.append(os.path.join(default_model(), POLICY_FILE))
-    except ImportError:
-        pass
+    candidates = [
+        os.path.join(run, POLICY_FILE),
+        os.path.join(run, "level1", "motor", POLICY_FILE),
+        os.path.join(default_motor_dir(), POLICY_FILE),
+    ]
     for c in candidates:
         if os.path.isfile(c):
             return c
@@ -68,123 +65,56 @@ def policy_path(policy: str, run_dir: str) -> str:
     )
 
 
-@dataclass
-class Job:
-    seq: int
-    grasp: str
-    actor: str
-    perspective: int
-    placement: object  # mns_ros.sim.tasks.Placement
-    phase: str = "home"  # home, place, settle, begin, run, hold
-    k: int = 0  # steps in the phase
-    n: int = 0  # steps of the sequence
-    since: float = field(default_factory=time.monotonic)
-    future: object = None
-    request: object = None  # the PlaceObject request (sent again if unanswered)
-    sent: float = 0.0  # when the latest PlaceObject request went out
-    placed_ns: int = -1  # simulation time of the placement (its answer)
-    rest_z: float = 0.0
-    held: float = 0.0
-    last_t: int = -1
-    start_t: int = 0
-    end_t: int = 0
+def object_pose(msg: PoseStamped) -> tuple[int, np.ndarray, float] | str:
+    """(stamp ns, position, yaw) of an object pose, or what is wrong with it."""
+    p, o = msg.pose.position, msg.pose.orientation
+    values = np.array([p.x, p.y, p.z, o.w, o.x, o.y, o.z])
+    if not np.isfinite(values).all():
+        return "holds NaN or infinite values"
+    norm = np.linalg.norm(values[3:])
+    if abs(norm - 1.0) > 1e-3:
+        return f"orientation is not a unit quaternion (norm {norm:.3g})"
+    yaw = float(np.arctan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z)))
+    return stamp_ns(msg.header.stamp), np.array([p.x, p.y, p.z]), yaw
 
 
 class CaclaMotorNode(MnsNode):
-    DEFAULT_NAME = "cacla_motor"
-    PARAMS = (
-        Param(
-            "run_dir",
-            "",
-            "trained run directory; its executive.npz (or level1/motor/executive.npz) "
-            "is the policy if there is one (empty: the shipped run)",
-        ),
-        Param(
-            "policy",
-            "",
-            "executive policy (executive.npz or a motor model directory); empty: the "
-            "run's, else the packaged data/motor",
-        ),
-        Param(
-            "home_steps", 12, "control steps to bring the arm home before a grasp", range=(0, 1000)
-        ),
-        Param(
-            "settle_steps",
-            1,
-            "control steps the placed object settles before the grasp",
-            range=(1, 100),
-        ),
-        Param(
-            "hold",
-            1.0,
-            "seconds the object is held after the grasp (success: >= 1 s at >= 5 cm)",
-            range=(0.0, 30.0),
-        ),
-        Param(
-            "seed",
-            0,
-            "seed of the random placements of requests that give none",
-            range=(0, 2**31 - 1),
-        ),
-        Param(
-            "place_object_service", "/arm_sim/place_object", "the simulator's PlaceObject service"
-        ),
-        Param(
-            "service_timeout",
-            5.0,
-            "seconds to wait for the simulator's services",
-            range=(0.1, 120.0),
-        ),
-        Param(
-            "service_retry",
-            1.0,
-            "seconds after which an unanswered PlaceObject request is sent again "
-            "(a reply is lost when it races the client's discovery)",
-            range=(0.05, 60.0),
-        ),
-    )
-
-    def __init__(self, name: str | None = None, **kwargs):
-        super().__init__(name or self.DEFAULT_NAME, **kwargs)
-        from ..models.io import ModelFileError
-        from ..motor.executive import HOME, ExecutivePolicy
-        from ..sim import kinematics as kin
-
+    def __init__(self, **kwargs):
+        super().__init__(node("cacla_motor"), **kwargs)
         path = policy_path(self.p.policy, self.p.run_dir)
         try:
             self.policy = ExecutivePolicy.load(path)
         except (ModelFileError, OSError) as exc:
             raise StartupError(f"executive policy {path}: {exc}") from None
         self.policy.explore_reach = self.policy.explore_grasp = False
-        self.home = HOME
-        self.names = list(kin.JOINT_NAMES)
+        self.config = JobConfig(
+            self.p.home_steps,
+            self.p.settle_steps,
+            self.p.hold,
+            self.p.service_timeout,
+            self.p.service_retry,
+        )
+        self.names = list(JOINT_NAMES)
         self.rng = np.random.default_rng(self.p.seed)
-        self.job: Job | None = None
+        self.job: GraspJob | None = None
+        self.future = None  # the latest PlaceObject call
         self.latest_q: dict[str, np.ndarray | None] = {a: None for a in ACTORS}
         self.latest_t: dict[str, int] = {a: 0 for a in ACTORS}
         self.pose: dict[str, tuple | None] = {a: None for a in ACTORS}  # (stamp, position, yaw)
         self.next_seq = (
             1 + (time.time_ns() // 100_000_000) % 2_000_000_000
         )  # unique across restarts
-        self.pub_cmd = {
-            a: self.create_publisher(JointState, f"{PREFIX[a]}arm/command", STREAM) for a in ACTORS
-        }
-        self.pub_event = self.create_publisher(GraspEvent, "mns/grasp_event", EVENTS)
+        self.pub_cmd = {a: self.publisher(ACTOR_TOPICS[a]["command"]) for a in ACTORS}
+        self.pub_event = self.publisher("mns/grasp_event")
         for a in ACTORS:
-            self.create_subscription(
-                JointState, f"{PREFIX[a]}joint_states", lambda m, a=a: self._on_joints(a, m), STREAM
-            )
-            self.create_subscription(
-                PoseStamped, OBJECT_TOPIC[a], lambda m, a=a: self._on_pose(a, m), STREAM
-            )
+            self.subscription(ACTOR_TOPICS[a]["joints"], lambda m, a=a: self._on_joints(a, m))
+            self.subscription(ACTOR_TOPICS[a]["object"], lambda m, a=a: self._on_pose(a, m))
         self.place = self.create_client(PlaceObject, self.p.place_object_service)
         self.create_service(RequestGrasp, "~/request_grasp", self._request)
         self.get_logger().info(f"executive policy {path}")
 
     # --- requests ------------------------------------------------------------------------
-    def _request(
-        self, req: RequestGrasp.Request, res: RequestGrasp.Response
-    ) -> RequestGrasp.Response:
+    def _request(self, req: RequestGrasp.Request, res: RequestGrasp.Response):
         problem, placement = self._check_request(req)
         if problem:
             res.accepted, res.message = False, problem
@@ -193,18 +123,24 @@ class CaclaMotorNode(MnsNode):
         seq = self.next_seq
         self.next_seq += 1
         actor = ACTORS[req.actor]
-        self.job = Job(seq, GRASPS[req.grasp], actor, int(req.perspective), placement)
-        self.publish_command(actor, self.home, self.latest_t[actor])
-        res.accepted, res.sequence_id = True, seq
-        res.message = f"{GRASPS[req.grasp]} grasp by {actor}" + (
-            f" at {req.perspective} deg" if actor == "other" else ""
+        self.job = GraspJob(
+            seq,
+            placement,
+            actor,
+            int(req.perspective),
+            self.policy,
+            self.config,
+            time.monotonic(),
+            ACTOR_TOPICS[actor]["object"],
         )
+        self._do(self.job, self.job.first_command(self.latest_t[actor]))
+        res.accepted, res.sequence_id = True, seq
+        where = f" at {req.perspective} deg" if actor == "other" else ""
+        res.message = f"{GRASPS[req.grasp]} grasp by {actor}{where}"
         self.count("requests_accepted")
         return res
 
     def _check_request(self, req: RequestGrasp.Request):
-        from ..sim import tasks
-
         if self.job is not None:
             return f"busy with sequence {self.job.seq} ({self.job.grasp}, {self.job.actor})", None
         if req.grasp >= len(GRASPS):
@@ -214,15 +150,13 @@ class CaclaMotorNode(MnsNode):
         if req.actor == RequestGrasp.Request.ACTOR_SELF and req.perspective != 0:
             return "the robot sees its own grasps from 0 deg (perspective must be 0 for SELF)", None
         if req.perspective not in PERSPECTIVES:
-            return (
-                f"perspective {req.perspective}: expected one of {', '.join(map(str, PERSPECTIVES))}",
-                None,
-            )
+            views = ", ".join(map(str, PERSPECTIVES))
+            return f"perspective {req.perspective}: expected one of {views}", None
         actor = ACTORS[req.actor]
         if self.latest_q[actor] is None:
             return NOT_READY.format(
                 who="robot" if actor == "self" else "demonstrator",
-                topic=f"{PREFIX[actor]}joint_states",
+                topic=ACTOR_TOPICS[actor]["joints"],
                 hint=" with demonstrator:=true" if actor == "other" else "",
             ), None
         grasp = GRASPS[req.grasp]
@@ -231,33 +165,19 @@ class CaclaMotorNode(MnsNode):
         need = len(tasks.SIZE_RANGES[grasp])
         values = [req.position.x, req.position.y, req.yaw, *req.size]
         if len(req.size) != need or not np.isfinite(values).all() or min(req.size) <= 0:
-            return (
-                f"size of a {grasp} object: {need} positive values (or none for a random placement)",
-                None,
-            )
-        return None, tasks.Placement(
-            grasp,
-            (float(req.position.x), float(req.position.y)),
-            tuple(float(v) for v in req.size),
-            float(req.yaw),
-        )
+            return f"size of a {grasp} object: {need} positive values (or none for random)", None
+        xy = (float(req.position.x), float(req.position.y))
+        size = tuple(float(v) for v in req.size)
+        return None, tasks.Placement(grasp, xy, size, float(req.yaw))
 
     # --- inputs --------------------------------------------------------------------------
     def _on_pose(self, actor: str, msg: PoseStamped) -> None:
-        p, o = msg.pose.position, msg.pose.orientation
-        values = np.array([p.x, p.y, p.z, o.w, o.x, o.y, o.z])
-        if not np.isfinite(values).all():
-            self.drop("nan", f"{OBJECT_TOPIC[actor]} holds NaN or infinite values")
+        pose = object_pose(msg)
+        if isinstance(pose, str):
+            cause = "nan" if "NaN" in pose else "bad_quaternion"
+            self.drop(cause, f"{ACTOR_TOPICS[actor]['object']} {pose}")
             return
-        if abs(np.linalg.norm(values[3:]) - 1.0) > 1e-3:
-            self.drop(
-                "bad_quaternion",
-                f"{OBJECT_TOPIC[actor]} orientation is not a unit quaternion "
-                f"(norm {np.linalg.norm(values[3:]):.3g})",
-            )
-            return
-        yaw = float(np.arctan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z)))
-        self.pose[actor] = (stamp_ns(msg.header.stamp), np.array([p.x, p.y, p.z]), yaw)
+        self.pose[actor] = pose
 
     def _on_joints(self, actor: str, msg: JointState) -> None:
         q = self.parse(joint_positions, msg, self.names)
@@ -268,98 +188,37 @@ class CaclaMotorNode(MnsNode):
         job = self.job
         if job is None or job.actor != actor:
             return
-        if t < job.last_t:
-            self._abort(job, "the simulator was reset")
-            return
-        dt = (t - job.last_t) / 1e9 if job.last_t >= 0 else 0.0
-        job.last_t = t
-        self._advance(job, q, t, dt)
+        self._do(job, job.state(q, t, self.pose[actor], time.monotonic()))
 
-    # --- one grasp -----------------------------------------------------------------------
-    def _advance(self, job: Job, q: np.ndarray, t: int, dt: float) -> None:
-        from ..motor.episode import HOLD_MIN, LIFT_MIN
-        from ..motor.executive import ObjectInfo
-
-        job.k += 1
-        if job.phase == "home":
-            if job.k >= self.p.home_steps:
-                self._place(job)
-        elif job.phase == "place":
-            if job.future.done():
-                try:
-                    result = job.future.result()
-                except Exception as exc:
-                    self._abort(job, f"{self.p.place_object_service} failed: {exc}")
-                    return
-                if result is None or not result.success:
-                    self._abort(
-                        job,
-                        f"the simulator refused the object: {getattr(result, 'message', 'no answer')}",
-                    )
-                    return
-                job.placed_ns = stamp_ns(result.sim_time)
-                job.phase, job.k, job.since = "settle", 0, time.monotonic()
-            elif time.monotonic() - job.since > self.p.service_timeout:
-                self._abort(
-                    job,
-                    f"{self.p.place_object_service} did not answer within {self.p.service_timeout:g} s",
+    # --- the job's actions ---------------------------------------------------------------
+    def _do(self, job: GraspJob, actions: list) -> None:
+        for a in actions:
+            if isinstance(a, Command):
+                self.publish_command(job.actor, a.q, a.t)
+            elif isinstance(a, Place):
+                self._call_place(job, a.retry)
+            elif isinstance(a, Event):
+                self._event(job, a)
+            elif isinstance(a, Abandon):
+                why = a.why
+                if a.phase == "place" and not self.place.service_is_ready():
+                    service = self.resolve_service_name(self.p.place_object_service)
+                    why = f"no {service} service (is arm_sim running?)"
+                self.get_logger().warning(
+                    ABANDONED.format(seq=job.seq, grasp=job.grasp, actor=job.actor, why=why)
                 )
-            elif time.monotonic() - job.sent > self.p.service_retry:
-                # placing again is harmless before the grasp; the answer to either will do
-                self.count("place_retries")
-                self._call_place(job)
-        elif job.phase == "settle":
-            if job.k >= self.p.settle_steps:
-                job.phase, job.k = "begin", 0
-        elif job.phase == "begin":  # s_0: the policy starts here
-            pose = self.pose[job.actor]
-            if pose is None or pose[0] <= job.placed_ns:
-                # topics are not ordered with each other: the pose of the new object may
-                # come after joint states stamped later; never start on the previous one
-                if time.monotonic() - job.since > self.p.service_timeout:
-                    self._abort(
-                        job,
-                        f"no pose of the placed object on {OBJECT_TOPIC[job.actor]} "
-                        f"within {self.p.service_timeout:g} s",
-                    )
-                return
-            _, position, yaw = pose
-            self.policy.begin(
-                ObjectInfo(job.grasp, position, np.asarray(job.placement.size), yaw), q
-            )
-            cmd = self.policy.step(q)
-            if self.policy.done:
-                self._abort(job, "the policy was done before its first step")
-                return
-            self.publish_command(job.actor, cmd, t)
-            job.rest_z = float(position[2])
-            job.phase, job.k = "run", 0
-        elif job.phase == "run":  # s_1 .. s_n
-            job.n += 1
-            if job.n == 1:
-                job.start_t = t
-                self._event(job, GraspEvent.PHASE_START, t)
-            cmd = self.policy.step(q)
-            if self.policy.done:
-                self._event(job, GraspEvent.PHASE_END, t)
-                job.end_t = t
-                job.phase, job.k = "hold", 0
-                if self.p.hold == 0.0:
-                    self._finish(job, False)
-            else:
-                self.publish_command(job.actor, cmd, t)
-        elif job.phase == "hold":
-            pose = self.pose[job.actor]
-            height = (pose[1][2] - job.rest_z) if pose is not None else 0.0
-            job.held = job.held + dt if height >= LIFT_MIN else 0.0
-            if job.k * dt >= self.p.hold - 1e-9 or job.k >= 10_000:
-                self._finish(job, job.held >= HOLD_MIN - 1e-9)
+                self.count("grasps_abandoned")
+        if job.done and self.job is job:
+            self.job = None
 
-    def _place(self, job: Job) -> None:
+    def _call_place(self, job: GraspJob, retry: bool) -> None:
+        if retry:
+            self.count("place_retries")
+        if self.future is not None:
+            self.place.remove_pending_request(self.future)  # its answer was lost
+            self.future = None
         if not self.place.service_is_ready():
-            if time.monotonic() - job.since > self.p.service_timeout:
-                self._abort(job, f"no {self.p.place_object_service} service (is arm_sim running?)")
-            return
+            return  # the job asks again after service_retry, and gives up after the timeout
         pl = job.placement
         req = PlaceObject.Request(
             grasp=GRASPS.index(job.grasp),
@@ -369,33 +228,23 @@ class CaclaMotorNode(MnsNode):
         )
         req.position.x, req.position.y = float(pl.xy[0]), float(pl.xy[1])
         req.size = [float(v) for v in pl.size]
-        job.request = req
-        job.phase, job.k, job.since = "place", 0, time.monotonic()
-        self._call_place(job)
+        self.future = future = self.place.call_async(req)
+        future.add_done_callback(lambda f: self._placed(job, f))
 
-    def _call_place(self, job: Job) -> None:
-        if job.future is not None:
-            self.place.remove_pending_request(job.future)  # its answer was lost
-        job.future = self.place.call_async(job.request)
-        job.sent = time.monotonic()
-
-    def _finish(self, job: Job, success: bool) -> None:
-        self._event(job, GraspEvent.PHASE_RESULT, job.end_t, success)
-        self.count("grasps")
-        self.count("grasps_successful" if success else "grasps_failed")
-        self.get_logger().info(
-            f"sequence {job.seq}: {job.grasp} by {job.actor}"
-            f"{f' at {job.perspective} deg' if job.actor == 'other' else ''}, "
-            f"{job.n} steps, {'success' if success else 'no success'}"
-        )
-        self.job = None
-
-    def _abort(self, job: Job, why: str) -> None:
-        self.get_logger().warning(
-            ABANDONED.format(seq=job.seq, grasp=job.grasp, actor=job.actor, why=why)
-        )
-        self.count("grasps_abandoned")
-        self.job = None
+    def _placed(self, job: GraspJob, future) -> None:
+        if future is not self.future or future.cancelled():
+            return
+        self.future = None
+        try:
+            result = future.result()
+        except Exception as exc:  # noqa: BLE001 - the service call itself failed
+            self._do(job, job.place_failed(f"{self.p.place_object_service} failed: {exc}"))
+            return
+        if result is None or not result.success:
+            message = getattr(result, "message", "no answer")
+            self._do(job, job.place_failed(f"the simulator refused the object: {message}"))
+            return
+        job.placed(stamp_ns(result.sim_time), time.monotonic())
 
     # --- outputs -------------------------------------------------------------------------
     def publish_command(self, actor: str, q: np.ndarray, t: int) -> None:
@@ -404,23 +253,31 @@ class CaclaMotorNode(MnsNode):
         msg.header.stamp = time_msg(t)
         self.pub_cmd[actor].publish(msg)
 
-    def _event(self, job: Job, phase: int, t: int, success: bool = False) -> None:
+    def _event(self, job: GraspJob, e: Event) -> None:
         ev = GraspEvent(
-            phase=phase,
+            phase=PHASES[e.phase],
             grasp=GRASPS.index(job.grasp),
             actor=ACTORS.index(job.actor),
             perspective=job.perspective if job.actor == "other" else 0,
             sequence_id=job.seq,
-            steps=job.n if phase != GraspEvent.PHASE_START else 0,
-            success=success,
+            steps=e.steps,
+            success=e.success,
         )
-        ev.header.stamp = time_msg(t)
-        ev.header.frame_id = ACTORS[ev.actor]
+        ev.header.stamp = time_msg(e.t)
+        ev.header.frame_id = job.actor
         self.pub_event.publish(ev)
+        if e.phase == "result":
+            self.count("grasps")
+            self.count("grasps_successful" if e.success else "grasps_failed")
+            where = f" at {job.perspective} deg" if job.actor == "other" else ""
+            held = "success" if e.success else "no success"
+            self.get_logger().info(
+                f"sequence {job.seq}: {job.grasp} by {job.actor}{where}, {job.n} steps, {held}"
+            )
 
 
 def main(args=None) -> int:
-    return run(CaclaMotorNode, args)
+    return run(CaclaMotorNode, "cacla_motor", args)
 
 
 if __name__ == "__main__":

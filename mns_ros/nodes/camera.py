@@ -18,20 +18,22 @@ from __future__ import annotations
 import numpy as np
 from mns_msgs.msg import GraspEvent, Keypoints
 
-from ..data.dataset import PERSPECTIVES
-from ..ros.qos import EVENTS, STREAM
-from ._common import RUN_DIR, GatedStream, loading, run_dir, time_msg
-from .base import MnsNode, Param, StartupError, run
-from .convert import keypoint_array, keypoints_actor, stamp_ns
+from ..body import PERSPECTIVES
+from ..graph import node
+from ..ros.stamps import stamp_ns, time_msg
+from ..sim.camera import PinholeCamera, rotate_about_workspace
+from ..sim.tasks import WORKSPACE_CENTRE
+from .errors import StartupError
+from .gated_stream import GatedStream
+from .messages import keypoint_array, keypoints_actor
+from .node import MnsNode, run
+from .run_dir import load_run, loading
 
 
 def eye_of(meta: dict):
     """(PinholeCamera, workspace axis (x, y)) the dataset was projected with; the scene's
     eye and workspace centre when the dataset does not say (StartupError if the dataset
     says something else than a pinhole eye)."""
-    from ..sim.camera import PinholeCamera
-    from ..sim.tasks import WORKSPACE_CENTRE
-
     c = meta.get("camera")
     axis = tuple(meta.get("workspace_axis", WORKSPACE_CENTRE))
     if c is None:
@@ -57,8 +59,6 @@ def retina_views(
     """[(perspective, 40 retina values in [-1, 1])] of 20 world keypoints: four for the
     robot's own arm (turned about the workspace axis, then projected: thesis 5.1.1), one,
     where it stands, for the demonstrator's. ValueError for a point behind the eye."""
-    from ..sim.camera import rotate_about_workspace
-
     if actor == Keypoints.ACTOR_SELF:
         views = [(p, rotate_about_workspace(points, p, axis)) for p in PERSPECTIVES]
     else:
@@ -67,20 +67,9 @@ def retina_views(
 
 
 class CameraNode(MnsNode):
-    DEFAULT_NAME = "camera"
-    PARAMS = (
-        RUN_DIR,
-        Param(
-            "end_timeout",
-            3.0,
-            "seconds to wait for a sequence's last keypoints after its END",
-            range=(0.01, 60.0),
-        ),
-    )
-
-    def __init__(self, name: str | None = None, **kwargs):
-        super().__init__(name or self.DEFAULT_NAME, **kwargs)
-        rd = run_dir(self)
+    def __init__(self, **kwargs):
+        super().__init__(node("camera"), **kwargs)
+        rd = load_run(self.p.run_dir)
         with loading():
             self.encoding = rd.encoding()
             meta = rd.dataset().meta
@@ -90,10 +79,10 @@ class CameraNode(MnsNode):
                 "the run was trained on a SYNTHETIC dataset: its retina is not "
                 "this scene's eye, so live input will not look like training input"
             )
-        self.pub = self.create_publisher(Keypoints, "stsp/input", STREAM)
+        self.pub = self.publisher("stsp/input")
         self.stream = GatedStream(self, self, self.p.end_timeout, accepts=_acting)
-        self.create_subscription(Keypoints, "arm/keypoints", self._on_keypoints, STREAM)
-        self.create_subscription(GraspEvent, "mns/grasp_event", self.stream.event, EVENTS)
+        self.subscription("arm/keypoints", self._on_keypoints)
+        self.subscription("mns/grasp_event", self.stream.event)
         self.get_logger().info(f"projecting onto {which}, rescaled by {rd.file('encoding.json')}")
 
     def _on_keypoints(self, msg: Keypoints) -> None:
@@ -142,7 +131,7 @@ def _acting(event: GraspEvent, payload) -> bool:
 
 
 def main(args=None) -> int:
-    return run(CameraNode, args)
+    return run(CameraNode, "camera", args)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from .errors import BadMessage
+
 
 @dataclass(frozen=True)
 class Reset:
@@ -48,14 +50,6 @@ class Final:
     retracted: int = 0  # steps processed live that lay after t1
     info: Any = None
     expected: int | None = field(default=None, compare=False)  # END.steps (None: no END came)
-
-
-class GateError(ValueError):
-    """An event that does not fit the sequence protocol; ``cause`` names it for counting."""
-
-    def __init__(self, cause: str, detail: str):
-        super().__init__(detail)
-        self.cause = cause
 
 
 @dataclass
@@ -100,6 +94,11 @@ class SequenceGate:
         return self._windows[0].seq if self._windows else None
 
     @property
+    def pending(self) -> int:
+        """Sequences started and not yet finalised."""
+        return len(self._windows)
+
+    @property
     def waiting_since_end(self) -> bool:
         return any(w.t1 is not None for w in self._windows)
 
@@ -111,7 +110,7 @@ class SequenceGate:
 
     def on_start(self, seq: int, stamp_ns: int, info: Any = None) -> list:
         if seq in self._known:
-            raise GateError("repeated_start", f"sequence {seq} was started before")
+            raise BadMessage("repeated_start", f"sequence {seq} was started before")
         actions = []
         if self._windows and self._windows[-1].t1 is None:
             # its END never came (events keep their order): it ends where this one begins
@@ -129,14 +128,14 @@ class SequenceGate:
         w = next((w for w in self._windows if w.seq == seq), None)
         if w is None:
             if seq in self._known:
-                raise GateError(
+                raise BadMessage(
                     "repeated_end", f"END of sequence {seq}, which was already finalised"
                 )
-            raise GateError("end_without_start", f"END of sequence {seq}, which never started")
+            raise BadMessage("end_without_start", f"END of sequence {seq}, which never started")
         if w.t1 is not None and w is not self._windows[-1]:
-            raise GateError("repeated_end", f"END of sequence {seq} after a later START")
+            raise BadMessage("repeated_end", f"END of sequence {seq} after a later START")
         if stamp_ns < w.t0:
-            raise GateError(
+            raise BadMessage(
                 "end_before_start", f"END of sequence {seq} is stamped before its START"
             )
         w.t1, w.expected = stamp_ns, steps

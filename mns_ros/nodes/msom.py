@@ -1,4 +1,5 @@
-"""``msom``: one merge SOM with its k-WTA, area F5 (motor) or STSp (visual) by parameter.
+"""``f5`` and ``stsp`` (and the generic ``msom``): one merge SOM with its k-WTA, area F5
+(motor) or STSp (visual).
 
 F5 encodes the robot's own grasps (GraspEvent actor SELF) from ``joint_states``; STSp
 encodes every grasp it sees from ``stsp/input``, taking the inputs of the sequence's actor
@@ -17,48 +18,30 @@ depend on how the topics interleaved on the way here.
 from __future__ import annotations
 
 import numpy as np
-from mns_msgs.msg import GraspEvent, Keypoints, SparseCode
-from sensor_msgs.msg import Image, JointState
+from mns_msgs.msg import GraspEvent, Keypoints
+from sensor_msgs.msg import JointState
 
-from ..ros.qos import EVENTS, IMAGES, STREAM
-from ._common import RUN_DIR, GatedStream, activity_params, loading, run_dir, time_msg
-from .base import MnsNode, Param, run
-from .convert import (
-    activity_image,
-    joint_positions,
-    keypoints_actor,
-    make_code,
-    retina_array,
-    stamp_ns,
-)
-
-AREAS = ("F5", "STSp")
+from ..graph import NodeSpec, node
+from ..ros.stamps import stamp_ns, time_msg
+from .errors import ParameterError
+from .gated_stream import GatedStream
+from .messages import activity_image, joint_positions, keypoints_actor, make_code, retina_array
+from .node import MnsNode, run
+from .run_dir import load_run, loading
 
 
 class MsomNode(MnsNode):
-    DEFAULT_NAME = "msom"
-    PARAMS = (
-        Param(
-            "area",
-            "F5",
-            "which map: F5 (motor, from joint_states) or STSp (visual, from stsp/input)",
-            choices=AREAS,
-        ),
-        RUN_DIR,
-        *activity_params("the map's activity exp(-d)", "<area>/activity"),
-        Param(
-            "end_timeout",
-            3.0,
-            "seconds to wait for a sequence's last inputs after its END",
-            range=(0.01, 60.0),
-        ),
-    )
-
-    def __init__(self, name: str | None = None, **kwargs):
-        super().__init__(name or self.DEFAULT_NAME, **kwargs)
+    def __init__(self, spec: NodeSpec | None = None, **kwargs):
+        if spec is None:  # the generic executable: the area parameter says which
+            super().__init__(node("f5"), name="msom", **kwargs)
+            spec = node("f5" if self.p.area == "F5" else "stsp")
+            self.spec = spec
+        else:
+            super().__init__(spec, **kwargs)
+            _check_fixed(spec, self.p)
         self.area = self.p.area
         f5 = self.area == "F5"
-        rd = run_dir(self)
+        rd = load_run(self.p.run_dir)
         with loading():
             which = 0 if f5 else 1
             self.live = rd.coders()[which]
@@ -67,21 +50,17 @@ class MsomNode(MnsNode):
         self.rows, self.cols = self.live.msom.rows, self.live.msom.cols
         self.final.encode(np.zeros((2, self.final.msom.dim)))  # compile / load the kernels now
         prefix = "f5" if f5 else "stsp"
-        self.pub_code = self.create_publisher(SparseCode, f"{prefix}/code", STREAM)
-        self.pub_image = (
-            self.create_publisher(Image, f"{prefix}/activity", IMAGES)
-            if self.p.activity_image
-            else None
-        )
+        self.pub_code = self.publisher(f"{prefix}/code")
+        self.pub_image = self.publisher(f"{prefix}/activity") if self.p.activity_image else None
         if f5:
             self.stream = GatedStream(
                 self, self, self.p.end_timeout, want=lambda ev: ev.actor == GraspEvent.ACTOR_SELF
             )
-            self.create_subscription(JointState, "joint_states", self._on_joints, STREAM)
+            self.subscription("joint_states", self._on_joints)
         else:
             self.stream = GatedStream(self, self, self.p.end_timeout, accepts=_same_view)
-            self.create_subscription(Keypoints, "stsp/input", self._on_retina, STREAM)
-        self.create_subscription(GraspEvent, "mns/grasp_event", self.stream.event, EVENTS)
+            self.subscription("stsp/input", self._on_retina)
+        self.subscription("mns/grasp_event", self.stream.event)
         self.get_logger().info(
             f"{self.area} MSOM {self.rows}x{self.cols}, k = {self.live.k}, from {rd.path}"
         )
@@ -120,29 +99,28 @@ class MsomNode(MnsNode):
             return
         active = self.final.encode(np.array([p[3] for p in final.payloads]))
         # stamped with the last input of the sequence (the END's step)
-        self._publish(
-            active, self.final.distances, final.seq, final.steps - 1, True, final.payloads[-1][0]
-        )
+        last = final.payloads[-1][0]
+        self._publish(active, self.final.distances, final.seq, final.steps - 1, True, last)
 
     def _publish(self, active, d, seq, step, final, t) -> None:
         stamp = time_msg(t)
         y = np.exp(-d)  # eq. 3.29: y_i = exp(-d_i)
+        activations = y if self.p.publish_activations else None
         self.pub_code.publish(
-            make_code(
-                self.area,
-                self.rows,
-                self.cols,
-                active,
-                seq,
-                step,
-                final,
-                stamp,
-                y if self.p.publish_activations else None,
-            )
+            make_code(self.area, self.rows, self.cols, active, seq, step, final, stamp, activations)
         )
         if self.pub_image is not None:
             self.pub_image.publish(
                 activity_image(y, self.rows, self.cols, stamp, self.area, self.p.image_scale)
+            )
+
+
+def _check_fixed(spec: NodeSpec, p) -> None:
+    for name, value in spec.fixed.items():
+        if getattr(p, name) != value:
+            raise ParameterError(
+                f"parameter '{name}' = {getattr(p, name)!r}: the {spec.executable} executable "
+                f"runs {name} {value!r} (the generic msom executable takes any)"
             )
 
 
@@ -152,7 +130,15 @@ def _same_view(event: GraspEvent, payload) -> bool:
 
 
 def main(args=None) -> int:
-    return run(MsomNode, args)
+    return run(lambda: MsomNode(), "msom", args)
+
+
+def main_f5(args=None) -> int:
+    return run(lambda: MsomNode(node("f5")), "f5", args)
+
+
+def main_stsp(args=None) -> int:
+    return run(lambda: MsomNode(node("stsp")), "stsp", args)
 
 
 if __name__ == "__main__":

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..data.dataset import GRASPS, PERSPECTIVES
+from ..body import GRASPS, PERSPECTIVES
 from ..models.metrics import association_measures, perspective_invariance
 from .inference import Mind, bits
 from .rundir import RunDir

@@ -33,6 +33,8 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 
 from ..models.bal import BAL
@@ -284,10 +286,8 @@ def lr_sweep(
 
 # ---------------------------------------------------------------------- pictures
 def _pyplot():
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     return plt
 

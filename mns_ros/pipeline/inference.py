@@ -37,7 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data.dataset import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES, to_unit
+from ..body import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES
+from ..data.dataset import to_unit
 from ..models.bal import BAL
 from ..models.io import ModelFileError, load_npz, save_npz
 from ..models.kwta import code_from_indices, kwta_indices

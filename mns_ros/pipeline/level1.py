@@ -23,7 +23,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ..data.dataset import GRASPS, GraspDataset
+from ..body import GRASPS
+from ..data.dataset import GraspDataset
 
 LEVEL1_DIR = "level1"
 
@@ -34,8 +35,8 @@ class Level1Unavailable(RuntimeError):
 
 def _body():
     try:
-        from ..data import generate as data_generate
         from ..motor import train as motor_train
+        from . import generate as data_generate
     except ImportError:
         raise Level1Unavailable(
             "level 1 (motor training, then dataset generation) needs the body's mns_ros.motor and "

@@ -30,9 +30,9 @@ TINY = (
 
 def plumbing_run(out: str | os.PathLike, seed: int = 0, instances: int = 2):
     """Make the run in ``out`` (replaced if present); returns its RunDir."""
-    from ..data.generate import generate
     from ..motor.executive import ExecutivePolicy, new_networks
     from . import profiles
+    from .generate import generate
     from .train import train_run
 
     policy = ExecutivePolicy(*new_networks(seed))

@@ -17,9 +17,12 @@ import math
 import os
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.patches import Patch, Rectangle
 
-from ..data.dataset import GRASPS, PERSPECTIVES
+from ..body import GRASPS, PERSPECTIVES
 from .evaluate import Codes, evaluate_run
 from .rundir import RunDir
 
@@ -45,10 +48,8 @@ THESIS_CODES = {
 
 
 def _plt():
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     return plt
 
@@ -82,7 +83,6 @@ def _hits_panel(ax, hits: np.ndarray, rows: int, cols: int, names, colors, title
     for c in range(cols + 1):
         ax.axvline(c - 0.5, color="#dddddd", lw=0.3)
     ax.set_title(title, fontsize=9)
-    from matplotlib.patches import Patch
 
     ax.legend(
         handles=[Patch(color=col, label=n) for n, col in zip(names, colors)],
@@ -95,7 +95,6 @@ def _hits_panel(ax, hits: np.ndarray, rows: int, cols: int, names, colors, title
 
 
 def _rect(x, y, side, color, alpha):
-    from matplotlib.patches import Rectangle
 
     return Rectangle((x, y), side, side, facecolor=color, alpha=alpha, edgecolor="none")
 

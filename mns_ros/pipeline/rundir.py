@@ -23,6 +23,7 @@ One file per model (mns_ros.models.io). ``RunDir(path).validate()`` raises
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from pathlib import Path
@@ -149,7 +150,6 @@ class RunDir:
     def check_files(self, manifest: dict | None = None) -> None:
         """Every file listed in run.json still has the sha256 it had when the run was
         written; RunDirError naming the first that does not (changed or damaged)."""
-        import hashlib
 
         m = manifest if manifest is not None else self.manifest()
         for name, digest in (m.get("files") or {}).items():

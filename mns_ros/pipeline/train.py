@@ -34,7 +34,8 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..data.dataset import GRASPS, PERSPECTIVES, GraspDataset
+from ..body import GRASPS, PERSPECTIVES
+from ..data.dataset import GraspDataset
 from ..models.bal import BAL
 from ..models.io import save_npz
 from ..models.kwta import kwta_indices

@@ -6,6 +6,9 @@ import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
 
 @contextmanager
 def cli_node(purpose: str) -> Iterator[rclpy.node.Node]:
@@ -14,8 +17,6 @@ def cli_node(purpose: str) -> Iterator[rclpy.node.Node]:
     ends the block with KeyboardInterrupt - also when what was running at that moment
     fails with an RCLError on the dead context instead of ExternalShutdownException (a
     wait set or timer created just after the shutdown)."""
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
 
     rclpy.init()
     node = rclpy.create_node(f"_mns_{purpose}_{os.getpid()}")

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import os
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
 # topics every node has, which say nothing about the graph
 PLUMBING = ("/parameter_events", "/rosout", "/diagnostics")
 
@@ -30,7 +32,6 @@ def match_values(node) -> dict[str, str]:
 
 def status_array(node, values: dict[str, str], message: str, warn: bool = False):
     """A DiagnosticArray of one status for ``node`` (OK, or WARN), its pid first."""
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
     values = {"pid": str(os.getpid()), **values}
     level = DiagnosticStatus.WARN if warn else DiagnosticStatus.OK

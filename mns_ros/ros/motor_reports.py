@@ -2,7 +2,7 @@
 
 - An abandoned grasp (the simulator refused the object, its pose never came, the simulator
   was reset mid-grasp) has no END or RESULT event; a client that waits for them
-  (:class:`mns_ros.ros.graph_client.GraphClient`) reads the ABANDONED warning on /rosout to
+  (:class:`mns_ros.client.MnsClient`) reads the ABANDONED warning on /rosout to
   stop waiting and say why. Plain log text, so ``ros2 topic echo /rosout`` shows it as it is.
 - A request refused with NOT_READY (no joint states of the actor yet) is one a client may
   ask again: a motor node just started has not yet heard the simulator."""

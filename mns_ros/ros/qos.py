@@ -47,3 +47,11 @@ def watcher(profile: QoSProfile, depth: int = 1000) -> QoSProfile:
         reliability=profile.reliability,
         durability=profile.durability,
     )
+
+
+PROFILES = {"stream": STREAM, "events": EVENTS, "images": IMAGES, "status": STATUS}
+
+
+def profile(name: str) -> QoSProfile:
+    """The profile a topic of the graph declaration names (mns_ros.graph.Topic.qos)."""
+    return PROFILES[name]

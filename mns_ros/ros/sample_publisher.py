@@ -6,14 +6,15 @@ from __future__ import annotations
 
 import sys
 
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from .introspect import import_type
+from .samples import sample_message
+from .spin import spin_until_stopped
+
 
 def main(argv: list[str]) -> int:
-    import rclpy
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-    from .introspect import import_type
-    from .samples import sample_message
-    from .spin import spin_until_stopped
 
     type_name, topic = argv[0], argv[1]
     rate = float(argv[2]) if len(argv) > 2 else 20.0

@@ -5,6 +5,12 @@ from __future__ import annotations
 
 from typing import Any
 
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point
+from std_msgs.msg import Header
+
+from .introspect import import_type, message_to_data
+
 MNS_MSG_TYPES = (
     "mns_msgs/msg/SparseCode",
     "mns_msgs/msg/Keypoints",
@@ -14,11 +20,6 @@ MNS_MSG_TYPES = (
 
 
 def sample_message(type_name: str, seq: int = 7) -> Any:
-    from builtin_interfaces.msg import Time
-    from geometry_msgs.msg import Point
-    from std_msgs.msg import Header
-
-    from .introspect import import_type
 
     cls = import_type(type_name)
     header = Header(stamp=Time(sec=12, nanosec=345_000_000), frame_id="world")
@@ -73,6 +74,5 @@ def sample_message(type_name: str, seq: int = 7) -> Any:
 
 def same_message(a: Any, b: Any) -> bool:
     """Field-by-field equality that treats array.array, lists and numpy arrays alike."""
-    from .introspect import message_to_data
 
     return message_to_data(a, truncate_length=None) == message_to_data(b, truncate_length=None)

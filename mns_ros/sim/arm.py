@@ -12,10 +12,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
+from ..body import JOINT_NAMES, N_ARM, N_JOINTS, grasp_index
 from . import kinematics as kin
 from . import model as mdl
+from .tasks import WORKSPACE_CENTRE
 
 ACTORS = ("self", "other")
 
@@ -32,20 +35,19 @@ class _ActorIds:
     """Precomputed index arrays of one arm in the model (reading by name costs ~10x)."""
 
     def __init__(self, m, prefix: str):
-        import mujoco
 
         self.prefix = prefix
         J = mujoco.mjtObj.mjOBJ_JOINT
         self.driven = np.array(
-            [mujoco.mj_name2id(m, J, mdl.driven_joint(prefix, k)) for k in range(kin.N_MOTORS)]
+            [mujoco.mj_name2id(m, J, mdl.driven_joint(prefix, k)) for k in range(N_JOINTS)]
         )
         self.driven_qpos = m.jnt_qposadr[self.driven]
         self.driven_dof = m.jnt_dofadr[self.driven]
-        self.factor = np.array([mdl.motor_factor(k) for k in range(kin.N_MOTORS)])
+        self.factor = np.array([mdl.motor_factor(k) for k in range(N_JOINTS)])
         self.actuators = np.array(
             [
                 mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{prefix}{n}")
-                for n in kin.JOINT_NAMES
+                for n in JOINT_NAMES
             ]
         )
         self.tips = np.array(
@@ -56,7 +58,7 @@ class _ActorIds:
         )
         # every robot joint with (qpos address, dof address, motor, factor): to set a
         # posture by hand
-        rows = [(int(self.driven[k]), k, 1.0) for k in range(kin.N_ARM)]
+        rows = [(int(self.driven[k]), k, 1.0) for k in range(N_ARM)]
         for finger in kin.FINGER_ORDER:
             for j, (motor, f) in enumerate(kin.FINGERS[finger]["drive"]):
                 if motor is not None:
@@ -97,7 +99,6 @@ class ArmSim:
     Headless: no renderer exists until :meth:`render` is called."""
 
     def __init__(self, demonstrator: bool = False, substeps: int = 40):
-        import mujoco
 
         if substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {substeps}")
@@ -144,7 +145,7 @@ class ArmSim:
     # --- state --------------------------------------------------------------------------
     @property
     def joint_names(self) -> tuple[str, ...]:
-        return kin.JOINT_NAMES
+        return JOINT_NAMES
 
     def reset(self, q: np.ndarray | None = None, actor: str = "self") -> None:
         """Everything back to the compiled state; the arm(s) at posture ``q`` (16 motor
@@ -157,7 +158,7 @@ class ArmSim:
             self.active[a] = None
         if self.demonstrator:
             self.set_perspective(self.perspective)
-        q0 = np.clip(np.zeros(kin.N_MOTORS), kin.JOINT_RANGE[:, 0], kin.JOINT_RANGE[:, 1])
+        q0 = np.clip(np.zeros(N_JOINTS), kin.JOINT_RANGE[:, 0], kin.JOINT_RANGE[:, 1])
         for a in self.ids:
             self.set_posture(q0 if q is None else q, a)
         self._mj.mj_forward(self.model, self.data)
@@ -276,7 +277,6 @@ class ArmSim:
         actor's own root frame) with ``size`` (can: radius, half height; card: half
         width, half thickness, half height; ball: radius) and heading ``yaw`` (rad); the
         actor's other objects go back to the shelf."""
-        from ..data.dataset import grasp_index
 
         grasp_index(grasp)
         actor = self._actor(actor)
@@ -424,9 +424,9 @@ class ArmSim:
     @staticmethod
     def _check_q(q) -> np.ndarray:
         q = np.asarray(q, dtype=float).ravel()
-        if q.shape != (kin.N_MOTORS,) or not np.isfinite(q).all():
+        if q.shape != (N_JOINTS,) or not np.isfinite(q).all():
             raise ValueError(
-                f"joint vector must be {kin.N_MOTORS} finite numbers (radians), got shape {q.shape}"
+                f"joint vector must be {N_JOINTS} finite numbers (radians), got shape {q.shape}"
             )
         return q
 
@@ -434,6 +434,5 @@ class ArmSim:
 def workspace_axis() -> np.ndarray:
     """(x, y) of the vertical axis the perspectives turn about: the centre of the object
     placement range."""
-    from .tasks import WORKSPACE_CENTRE
 
     return np.asarray(WORKSPACE_CENTRE, dtype=float)

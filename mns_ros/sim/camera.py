@@ -22,10 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..body import N_JOINTS
 from . import model as mdl
-from .kinematics import N_MOTORS
+from .tasks import WORKSPACE_CENTRE
 
-N_KEYPOINTS = N_MOTORS + 4
+N_KEYPOINTS = N_JOINTS + 4
 N_RETINA = 2 * N_KEYPOINTS
 
 
@@ -84,7 +85,6 @@ def rotate_about_workspace(points: np.ndarray, degrees: float, axis_xy=None) -> 
     """Turn (..., 3) world points by ``degrees`` about the vertical axis through the
     workspace centre (counter-clockwise seen from above): the thesis's way of making the
     90, 180 and 270 deg perspectives from the robot's own (0 deg) trajectories."""
-    from .tasks import WORKSPACE_CENTRE
 
     c = np.array([*(WORKSPACE_CENTRE if axis_xy is None else axis_xy), 0.0])
     a = np.radians(degrees)

@@ -19,28 +19,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..body import N_ARM, N_JOINTS
+
 DEG = np.pi / 180.0
 
-JOINT_NAMES = (
-    "shoulder_pitch",
-    "shoulder_roll",
-    "shoulder_yaw",
-    "elbow",
-    "wrist_prosup",
-    "wrist_pitch",
-    "wrist_yaw",
-    "hand_finger",
-    "thumb_oppose",
-    "thumb_proximal",
-    "thumb_distal",
-    "index_proximal",
-    "index_distal",
-    "middle_proximal",
-    "middle_distal",
-    "pinky",
-)
-N_MOTORS = len(JOINT_NAMES)
-N_ARM = 7
 
 # Motor ranges in radians. Arm: iKin limits (right_v2); hand: the iCub simulator
 # (Sim_right_arm.ini), in motor units (a distal motor spans both of its phalanges).
@@ -271,7 +253,7 @@ def keypoints(q: np.ndarray) -> np.ndarray:
     # shoulder pitch, whose frame 0 lies inside the torso: its keypoint is the point of its
     # axis at the shoulder (frame 1, A = 0), as in the MJCF model.
     pts = [arm[..., 1, :3, 3]] + [arm[..., k, :3, 3] for k in range(1, N_ARM)]
-    for motor in range(N_ARM, N_MOTORS):
+    for motor in range(N_ARM, N_JOINTS):
         finger, link = MOTOR_ANCHOR[motor]
         pts.append(fingers[finger][..., link, :3, 3])
     for finger in TIP_FINGERS:

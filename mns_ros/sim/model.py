@@ -20,8 +20,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 
+import mujoco
 import numpy as np
 
+from ..body import JOINT_NAMES, N_ARM, N_JOINTS
 from . import kinematics as kin
 
 # --- the scene ------------------------------------------------------------------------
@@ -66,7 +68,6 @@ def _f(v) -> str:
 
 def _quat(R: np.ndarray) -> np.ndarray:
     """Unit quaternion (w, x, y, z) of a rotation matrix."""
-    import mujoco
 
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).ravel())
@@ -126,9 +127,9 @@ def _arm_xml(actor: Actor) -> str:
         # The joint may sit anywhere on its axis; shoulder pitch is put at the shoulder
         # (frame 1) rather than inside the torso (frame 0), so its keypoint is the shoulder.
         jpos = (0.0, 0.0, d) if k == 0 else (0.0, 0.0, 0.0)
-        out.append(f'<body name="{p}{kin.JOINT_NAMES[k]}_link" {_pose(H)} gravcomp="1">')
+        out.append(f'<body name="{p}{JOINT_NAMES[k]}_link" {_pose(H)} gravcomp="1">')
         out.append(
-            f'<joint name="{p}{kin.JOINT_NAMES[k]}" class="arm" pos="{_f(jpos)}" '
+            f'<joint name="{p}{JOINT_NAMES[k]}" class="arm" pos="{_f(jpos)}" '
             f'range="{lo:.9g} {hi:.9g}"/>'
         )
         cls = "arm_visual" if k in (0, 1) else f"{p}arm_col"
@@ -216,8 +217,8 @@ def _equalities(actor: Actor) -> str:
 
 def driven_joint(actor_prefix: str, motor: int) -> str:
     """Name of the MuJoCo joint that a motor drives (the first joint of its group)."""
-    if motor < kin.N_ARM:
-        return f"{actor_prefix}{kin.JOINT_NAMES[motor]}"
+    if motor < N_ARM:
+        return f"{actor_prefix}{JOINT_NAMES[motor]}"
     for finger in kin.FINGER_ORDER:
         for k, (m, _) in enumerate(kin.FINGERS[finger]["drive"]):
             if m == motor:
@@ -227,7 +228,7 @@ def driven_joint(actor_prefix: str, motor: int) -> str:
 
 def motor_factor(motor: int) -> float:
     """Motor angle = joint angle / factor for the driven joint of a motor."""
-    if motor < kin.N_ARM:
+    if motor < N_ARM:
         return 1.0
     for finger in kin.FINGER_ORDER:
         for m, f in kin.FINGERS[finger]["drive"]:
@@ -248,12 +249,12 @@ def _actuators(actor: Actor) -> str:
     """One position servo per motor on its driven joint, in joint units (ctrl = motor
     angle x the group factor; mns_ros.sim.arm converts)."""
     out = []
-    for m in range(kin.N_MOTORS):
+    for m in range(N_JOINTS):
         joint = driven_joint(actor.prefix, m)
         lo, hi = kin.JOINT_RANGE[m] * motor_factor(m)
-        kp, kv, force = (ARM_KP, ARM_KV[m], 40.0) if m < kin.N_ARM else (HAND_KP, HAND_KV, 1.5)
+        kp, kv, force = (ARM_KP, ARM_KV[m], 40.0) if m < N_ARM else (HAND_KP, HAND_KV, 1.5)
         out.append(
-            f'<position name="{actor.prefix}{kin.JOINT_NAMES[m]}" joint="{joint}" '
+            f'<position name="{actor.prefix}{JOINT_NAMES[m]}" joint="{joint}" '
             f'kp="{kp:.9g}" kv="{kv:.9g}" ctrlrange="{lo:.9g} {hi:.9g}" '
             f'forcerange="{-force:.9g} {force:.9g}"/>'
         )
@@ -352,6 +353,5 @@ def mjcf(demonstrator: bool = False) -> str:
 
 def load_model(demonstrator: bool = False):
     """A compiled ``mujoco.MjModel`` of the scene."""
-    import mujoco
 
     return mujoco.MjModel.from_xml_string(mjcf(demonstrator))

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..data.dataset import GRASPS, grasp_index
+from ..body import GRASPS, grasp_index
 from .model import TABLE_TOP
 
 WORKSPACE_X = (-0.30, -0.24)

@@ -8,18 +8,38 @@ from collections.abc import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from mns_msgs.msg import Keypoints, SparseCode
+from mns_msgs.msg import GraspEvent, Keypoints, SparseCode
 from sensor_msgs.msg import Image, JointState
 
+from ..body import GRASPS, PERSPECTIVES
+from .errors import BadMessage
 
-class BadMessage(ValueError):
-    def __init__(self, cause: str, detail: str):
-        super().__init__(detail)
-        self.cause = cause
+PHASES = (GraspEvent.PHASE_START, GraspEvent.PHASE_END, GraspEvent.PHASE_RESULT)
 
 
-def stamp_ns(stamp: Time) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+# --- grasp events ------------------------------------------------------------------------
+def check_event(msg: GraspEvent) -> GraspEvent:
+    """``msg``, or BadMessage naming the first field of a GraspEvent out of its range."""
+    if msg.phase not in PHASES:
+        raise BadMessage(
+            "bad_event", f"GraspEvent phase {msg.phase}, expected 0 (START), 1 (END) or 2 (RESULT)"
+        )
+    if msg.grasp >= len(GRASPS):
+        raise BadMessage(
+            "bad_event", f"GraspEvent grasp {msg.grasp}, expected 0..{len(GRASPS) - 1}"
+        )
+    if msg.actor > GraspEvent.ACTOR_OTHER:
+        raise BadMessage(
+            "bad_event", f"GraspEvent actor {msg.actor}, expected 0 (SELF) or 1 (OTHER)"
+        )
+    if msg.perspective not in PERSPECTIVES:
+        views = ", ".join(map(str, PERSPECTIVES))
+        raise BadMessage(
+            "bad_event", f"GraspEvent perspective {msg.perspective}, expected one of {views}"
+        )
+    if msg.sequence_id == 0:
+        raise BadMessage("bad_event", "GraspEvent sequence_id 0 (ids start at 1)")
+    return msg
 
 
 # --- joint states ------------------------------------------------------------------------
@@ -46,6 +66,31 @@ def joint_positions(msg: JointState, names: Sequence[str]) -> np.ndarray:
         bad = [names[i] for i in np.flatnonzero(~np.isfinite(q))]
         raise BadMessage("nan", f"JointState position of {', '.join(bad[:4])} is not finite")
     return q
+
+
+def command_targets(msg: JointState, names, current: np.ndarray) -> np.ndarray:
+    """The 16 targets after a command: the named joints set, the others kept. BadMessage
+    for unknown names, a length mismatch or non-finite values."""
+    if len(msg.position) != len(msg.name):
+        raise BadMessage(
+            "wrong_length", f"command has {len(msg.name)} names but {len(msg.position)} positions"
+        )
+    index = {n: i for i, n in enumerate(names)}
+    unknown = [n for n in msg.name if n not in index]
+    if unknown:
+        raise BadMessage(
+            "unknown_joint_names",
+            f"command names unknown joint(s) {', '.join(unknown[:4])}; "
+            f"the arm's are {', '.join(names[:3])}, ...",
+        )
+    if not msg.name:
+        raise BadMessage("wrong_length", "command names no joint")
+    q = np.asarray(msg.position, dtype=np.float64)
+    if not np.isfinite(q).all():
+        raise BadMessage("nan", "command holds NaN or infinite positions")
+    out = current.copy()
+    out[[index[n] for n in msg.name]] = q
+    return out
 
 
 # --- keypoints and retina ----------------------------------------------------------------

@@ -13,29 +13,24 @@ the file for live use).
 
 Every attempt is kept with its success label (lifted >= 5 cm and held >= 1 s).
 """
+
 from __future__ import annotations
 
 import numpy as np
 
-from ..motor.episode import run_grasp
-from ..motor.executive import HOME, LO, HI, N_ARM, ExecutivePolicy
+from ..body import GRASPS, JOINT_NAMES, PERSPECTIVES
+from ..data.dataset import GraspDataset, to_unit
+from ..motor.episode import run_grasp, start_posture
+from ..motor.executive import ExecutivePolicy
 from ..sim import camera as cam
 from ..sim import kinematics as kin
 from ..sim import tasks
 from ..sim.arm import ArmSim
-from .dataset import GRASPS, PERSPECTIVES, GraspDataset, to_unit
-
-START_NOISE_DEG = 10.0
 
 
-def start_posture(rng: np.random.Generator) -> np.ndarray:
-    q = HOME.copy()
-    q[:N_ARM] += rng.uniform(-np.radians(START_NOISE_DEG), np.radians(START_NOISE_DEG), N_ARM)
-    return np.clip(q, LO, HI)
-
-
-def record_instances(policy: ExecutivePolicy, instances: int, seed: int, progress=None,
-                     sim: ArmSim | None = None) -> list:
+def record_instances(
+    policy: ExecutivePolicy, instances: int, seed: int, progress=None, sim: ArmSim | None = None
+) -> list:
     """Run ``instances`` grasps per type; returns the GraspRecords (types interleaved)."""
     if instances < 1:
         raise ValueError(f"instances must be >= 1, got {instances}")
@@ -52,7 +47,9 @@ def record_instances(policy: ExecutivePolicy, instances: int, seed: int, progres
     return records
 
 
-def perspective_pixels(keypoints: np.ndarray, camera: cam.PinholeCamera | None = None) -> np.ndarray:
+def perspective_pixels(
+    keypoints: np.ndarray, camera: cam.PinholeCamera | None = None
+) -> np.ndarray:
     """(T, 20, 3) self keypoints -> (4, T, 40) retina pixels, PERSPECTIVES order."""
     camera = camera or cam.PinholeCamera.eye()
     return np.stack([camera.retina(cam.rotate_about_workspace(keypoints, p)) for p in PERSPECTIVES])
@@ -73,25 +70,45 @@ def build_dataset(records: list, meta: dict) -> GraspDataset:
         success_rate=per_grasp,
         control_dt=0.08,
         perspectives="self trajectory turned about the vertical axis through the workspace "
-                     "centre (counter-clockwise seen from above), then projected (thesis 5.1.1)",
+        "centre (counter-clockwise seen from above), then projected (thesis 5.1.1)",
         workspace_axis=list(tasks.WORKSPACE_CENTRE),
-        camera=dict(position=c.position.tolist(), rotation=c.rotation.tolist(),
-                    fovy_deg=c.fovy_deg, width=c.width, height=c.height),
+        camera=dict(
+            position=c.position.tolist(),
+            rotation=c.rotation.tolist(),
+            fovy_deg=c.fovy_deg,
+            width=c.width,
+            height=c.height,
+        ),
         retina_layout="u0, v0, u1, v1, ... for the 16 joints (joint_names order) then the thumb, "
-                      "index, middle and ring fingertips; pixels, v down",
-        placements=[dict(grasp=records[k][0], xy=list(records[k][2].placement.xy),
-                         size=list(records[k][2].placement.size), yaw=records[k][2].placement.yaw)
-                    for k in order],
+        "index, middle and ring fingertips; pixels, v down",
+        placements=[
+            dict(
+                grasp=records[k][0],
+                xy=list(records[k][2].placement.xy),
+                size=list(records[k][2].placement.size),
+                yaw=records[k][2].placement.yaw,
+            )
+            for k in order
+        ],
     )
     return GraspDataset(
         grasp=[GRASPS.index(records[k][0]) for k in order],
-        instance=[records[k][1] for k in order], success=success,
-        motor=[motor[k] for k in order], visual=[visual[k] for k in order],
-        joint_names=kin.JOINT_NAMES, joint_range=joint_range, retina_range=rr, meta=meta)
+        instance=[records[k][1] for k in order],
+        success=success,
+        motor=[motor[k] for k in order],
+        visual=[visual[k] for k in order],
+        joint_names=JOINT_NAMES,
+        joint_range=joint_range,
+        retina_range=rr,
+        meta=meta,
+    )
 
 
-def generate(policy: ExecutivePolicy, instances: int, seed: int, progress=None,
-             meta: dict | None = None) -> GraspDataset:
+def generate(
+    policy: ExecutivePolicy, instances: int, seed: int, progress=None, meta: dict | None = None
+) -> GraspDataset:
     records = record_instances(policy, instances, seed, progress)
-    return build_dataset(records, dict(meta or {}, seed=seed, instances_per_grasp=instances,
-                                       source="mns dataset generate"))
+    return build_dataset(
+        records,
+        dict(meta or {}, seed=seed, instances_per_grasp=instances, source="mns dataset generate"),
+    )

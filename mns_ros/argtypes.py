@@ -1,4 +1,5 @@
-"""Argument types shared by the verbs, so that every bad number reads the same way."""
+"""argparse types shared by the `mns` verbs and the benchmarks, so that every bad number reads
+the same way."""
 
 from __future__ import annotations
 

@@ -16,15 +16,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import camera as cam
-from .arm import ArmSim
+from ..body import HOME
+from ..sim import camera as cam
+from ..sim.arm import ArmSim
+from .episode import run_grasp
 
 
 def demonstrate(sim: ArmSim, policy, placement, perspective: float, start=None):
     """The demonstrator grasps ``placement`` (in its own frame) at ``perspective`` while
     the robot rests at home; returns its GraspRecord and its keypoints in the world."""
-    from ..motor.episode import run_grasp
-    from ..motor.executive import HOME
 
     sim.perspective = float(perspective)
     sim.reset(HOME)
@@ -45,8 +45,6 @@ def compare_with_rotation(policy, placement, perspectives=(0, 90, 180, 270), sta
     """Grasp ``placement`` as the robot, then as the demonstrator at each perspective;
     return the largest keypoint difference (m) and retina difference (pixels) between
     the demonstrator's view and the thesis's turned-and-projected self trajectory."""
-    from ..motor.episode import run_grasp
-    from ..motor.executive import HOME
 
     sim = ArmSim(demonstrator=True)
     eye = cam.PinholeCamera.eye()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -24,8 +25,6 @@ def poll_until(
         if deadline is not None and time.monotonic() >= deadline:
             return False
         if node is not None:
-            import rclpy
-
             rclpy.spin_once(node, timeout_sec=POLL_S)
         else:
             time.sleep(POLL_S)

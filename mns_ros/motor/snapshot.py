@@ -4,14 +4,16 @@ overview camera (and the demonstrator at a perspective, if asked)."""
 from __future__ import annotations
 
 import numpy as np
+from PIL import Image, ImageDraw
 
-from . import tasks
-from .arm import ArmSim
+from ..body import HOME
+from ..sim import tasks
+from ..sim.arm import ArmSim
+from .episode import run_grasp
 
 
 def grasp_and_hold(sim: ArmSim, policy, grasp: str, seed: int, actor: str = "self"):
     """Run one grasp of a seeded placement and stop while the object is held."""
-    from ..motor.episode import run_grasp
 
     rng = np.random.default_rng(seed)
     placement = tasks.sample_placement(grasp, rng)
@@ -29,9 +31,6 @@ def snapshot(
 ) -> dict:
     """Write a PNG: eye view | overview. With ``perspective``, the demonstrator does the
     grasp at that perspective instead and the robot's arm rests at home."""
-    from PIL import Image, ImageDraw
-
-    from ..motor.executive import HOME
 
     if perspective is None:
         sim = ArmSim()
@@ -41,7 +40,6 @@ def snapshot(
         sim = ArmSim(demonstrator=True)
         sim.perspective = float(perspective)
         sim.reset(HOME)
-        from ..motor.episode import run_grasp
 
         rng = np.random.default_rng(seed)
         rec = run_grasp(

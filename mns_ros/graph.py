@@ -1,0 +1,395 @@
+"""The node graph, declared once: every node's executable, default name, parameters,
+input and output topics with their types, services, and whether it loads a trained run.
+
+Everything that lists nodes or topics derives from this table or is checked against it
+by a test: setup.py's console scripts, the launch file, ``config/mns.yaml``, ``mns up``,
+the topics ``mns demo --record`` keeps, the client's subscriptions, ``mns bench graph``
+and the README's node and topic tables (``python -m mns_ros.graph --markdown``). Adding
+a node means one :class:`NodeSpec` in :data:`GRAPH` plus its module in
+``mns_ros/nodes/``.
+
+Topic names are relative (``f5/code``), so a namespace moves the whole graph; only
+``/diagnostics`` (what diagnostic tools listen to) is absolute. This module is plain
+Python with no imports from the package: setup.py loads it by path.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = [
+    "ACTOR_TOPICS",
+    "GRAPH",
+    "TOPICS",
+    "NodeSpec",
+    "Param",
+    "Topic",
+    "node",
+    "select",
+    "topics_of",
+]
+
+# Types, by their ROS name.
+SPARSE_CODE = "mns_msgs/msg/SparseCode"
+KEYPOINTS = "mns_msgs/msg/Keypoints"
+GRASP_EVENT = "mns_msgs/msg/GraspEvent"
+RECOGNITION = "mns_msgs/msg/Recognition"
+JOINT_STATE = "sensor_msgs/msg/JointState"
+IMAGE = "sensor_msgs/msg/Image"
+POSE = "geometry_msgs/msg/PoseStamped"
+CLOCK = "rosgraph_msgs/msg/Clock"
+DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
+
+
+@dataclass(frozen=True)
+class Topic:
+    """A topic of the graph: its name (relative unless it starts with '/'), type, QoS
+    profile (``stream``, ``events``, ``images``: mns_ros.ros.qos) and what it carries."""
+
+    name: str
+    type: str
+    qos: str
+    content: str
+    record: bool = True  # kept by `mns demo --record` (the pictures are recomputable)
+
+
+TOPICS: dict[str, Topic] = {
+    t.name: t
+    for t in (
+        Topic("clock", CLOCK, "stream", "sim time, once per control step, back to 0 on reset"),
+        Topic("joint_states", JOINT_STATE, "stream", "16 motor angles (rad), stamp = sim time"),
+        Topic("demonstrator/joint_states", JOINT_STATE, "stream", "the demonstrator's angles"),
+        Topic("arm/command", JOINT_STATE, "stream", "position targets by joint name"),
+        Topic("demonstrator/arm/command", JOINT_STATE, "stream", "the demonstrator's targets"),
+        Topic("arm/keypoints", KEYPOINTS, "stream", "20 points (world, m), actor, perspective"),
+        Topic("arm/object_pose", POSE, "stream", "the active object in the robot's frame"),
+        Topic("demonstrator/object_pose", POSE, "stream", "its object, in its own frame"),
+        Topic("mns/grasp_event", GRASP_EVENT, "events", "START, END (steps), RESULT (success)"),
+        Topic("stsp/input", KEYPOINTS, "stream", "40 retina values in [-1, 1] per step and view"),
+        Topic("f5/code", SPARSE_CODE, "stream", "F5 code per step, then the final one"),
+        Topic("stsp/code", SPARSE_CODE, "stream", "STSp code per step, then the final one"),
+        Topic("f5/mirror", SPARSE_CODE, "stream", "mirror activity: F5 code evoked by sight"),
+        Topic("stsp/expected", SPARSE_CODE, "stream", "STSp code the F5 code predicts"),
+        Topic("stsa/code", SPARSE_CODE, "stream", "STSa code per step, then the final one"),
+        Topic("mns/recognition", RECOGNITION, "events", "grasp type and scores, per step"),
+        Topic("f5/activity", IMAGE, "images", "F5 activity picture (mono8)", record=False),
+        Topic("stsp/activity", IMAGE, "images", "STSp activity picture", record=False),
+        Topic("f5/mirror/activity", IMAGE, "images", "x^B picture", record=False),
+        Topic("stsa/activity", IMAGE, "images", "STSa activity picture", record=False),
+        Topic("/diagnostics", DIAGNOSTICS, "events", "per node: drops by cause, counters, matches"),
+    )
+}
+
+
+# Each actor's arm on the topics: its joint states, its joint targets, its object's pose.
+ACTOR_TOPICS: dict[str, dict[str, str]] = {
+    "self": {"joints": "joint_states", "command": "arm/command", "object": "arm/object_pose"},
+    "other": {
+        "joints": "demonstrator/joint_states",
+        "command": "demonstrator/arm/command",
+        "object": "demonstrator/object_pose",
+    },
+}
+
+
+@dataclass(frozen=True)
+class Param:
+    """A node parameter: default, description, and what values are allowed (checked by
+    the node at start-up; mns_ros.nodes.params turns it into a ROS descriptor)."""
+
+    name: str
+    default: Any
+    description: str
+    range: tuple[float, float] | None = None  # inclusive, for numbers
+    choices: tuple[str, ...] | None = None  # for strings
+
+    def allowed(self) -> str:
+        if self.range is not None:
+            return f"{self.range[0]} .. {self.range[1]}"
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        return f"a {type(self.default).__name__}"
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node of the graph. ``executable`` is the console script (``ros2 run mns_ros
+    EXECUTABLE``) and runs ``mns_ros.nodes.<module>:<entry>``; ``fixed`` are parameters
+    the graph sets for this node (the MSOM's area)."""
+
+    name: str
+    module: str
+    summary: str
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    params: tuple[Param, ...]
+    services: tuple[str, ...] = ()
+    fixed: dict[str, Any] = field(default_factory=dict)
+    entry: str = "main"
+    loads_run: bool = True
+
+    @property
+    def executable(self) -> str:
+        return self.name
+
+    @property
+    def import_path(self) -> str:
+        return f"mns_ros.nodes.{self.module}"
+
+    def param(self, name: str) -> Param:
+        return next(p for p in self.params if p.name == name)
+
+    def defaults(self) -> dict[str, Any]:
+        """Every parameter's value in this node: its default, or what the graph fixes."""
+        return {p.name: self.fixed.get(p.name, p.default) for p in self.params}
+
+
+RUN_DIR = Param("run_dir", "", "trained run directory (mns train --out); empty: the shipped run")
+
+
+def _activity(activations: str, image_topic: str) -> tuple[Param, ...]:
+    return (
+        Param("publish_activations", True, f"fill SparseCode.activations with {activations}"),
+        Param("activity_image", True, f"publish {image_topic} (sensor_msgs/Image mono8)"),
+        Param("image_scale", 8, "pixels per unit side in the activity picture", range=(1, 64)),
+    )
+
+
+def _end_timeout(what: str) -> Param:
+    return Param(
+        "end_timeout",
+        3.0,
+        f"seconds to wait for a sequence's last {what} after its END",
+        range=(0.01, 60.0),
+    )
+
+
+_MSOM_PARAMS = (
+    Param(
+        "area",
+        "F5",
+        "which map: F5 (motor, from joint_states) or STSp (visual, from stsp/input)",
+        choices=("F5", "STSp"),
+    ),
+    RUN_DIR,
+    *_activity("the map's activity exp(-d)", "<area>/activity"),
+    _end_timeout("inputs"),
+)
+
+GRAPH: tuple[NodeSpec, ...] = (
+    NodeSpec(
+        "arm_sim",
+        "arm_sim",
+        "MuJoCo scene, one control step = one mj_step batch (80 ms)",
+        inputs=("arm/command", "demonstrator/arm/command"),
+        outputs=(
+            "clock",
+            "joint_states",
+            "demonstrator/joint_states",
+            "arm/keypoints",
+            "arm/object_pose",
+            "demonstrator/object_pose",
+        ),
+        services=("~/reset", "~/pause", "~/step", "~/place_object"),
+        loads_run=False,
+        params=(
+            Param("demonstrator", True, "put the demonstrator (the other agent) in the scene"),
+            Param("substeps", 40, "mj_step calls per control step (x 2 ms)", range=(1, 1000)),
+            Param(
+                "real_time_factor",
+                1.0,
+                "simulated s per wall s; 0: as fast as possible",
+                range=(0.0, 1000.0),
+            ),
+            Param("start_paused", False, "start paused (advance with ~/step)"),
+        ),
+    ),
+    NodeSpec(
+        "cacla_motor",
+        "cacla_motor",
+        "the trained CACLA reach + grasp policy performs a grasp for the robot or the demonstrator",
+        inputs=(
+            "joint_states",
+            "demonstrator/joint_states",
+            "arm/object_pose",
+            "demonstrator/object_pose",
+        ),
+        outputs=("arm/command", "demonstrator/arm/command", "mns/grasp_event"),
+        services=("~/request_grasp",),
+        params=(
+            Param(
+                "run_dir",
+                "",
+                "trained run directory; its executive.npz (or level1/motor/"
+                "executive.npz) is the policy if there is one (empty: the shipped run)",
+            ),
+            Param(
+                "policy",
+                "",
+                "executive policy (executive.npz or a motor model directory); "
+                "empty: the run's, else the packaged data/motor",
+            ),
+            Param(
+                "home_steps",
+                12,
+                "control steps to bring the arm home before a grasp",
+                range=(0, 1000),
+            ),
+            Param(
+                "settle_steps",
+                1,
+                "control steps the placed object settles before the grasp",
+                range=(1, 100),
+            ),
+            Param(
+                "hold",
+                1.0,
+                "seconds the object is held after the grasp (success: >= 1 s at >= 5 cm)",
+                range=(0.0, 30.0),
+            ),
+            Param(
+                "seed",
+                0,
+                "seed of the random placements of requests that give none",
+                range=(0, 2**31 - 1),
+            ),
+            Param(
+                "place_object_service",
+                "arm_sim/place_object",
+                "the simulator's PlaceObject service (relative: in this node's namespace)",
+            ),
+            Param(
+                "service_timeout",
+                5.0,
+                "seconds to wait for the simulator's services",
+                range=(0.1, 120.0),
+            ),
+            Param(
+                "service_retry",
+                1.0,
+                "seconds after which an unanswered PlaceObject request "
+                "is sent again (a reply is lost when it races discovery)",
+                range=(0.05, 60.0),
+            ),
+        ),
+    ),
+    NodeSpec(
+        "camera",
+        "camera",
+        "projects the acting arm onto the right eye; a self grasp in all four perspectives",
+        inputs=("arm/keypoints", "mns/grasp_event"),
+        outputs=("stsp/input",),
+        params=(RUN_DIR, _end_timeout("keypoints")),
+    ),
+    NodeSpec(
+        "f5",
+        "msom",
+        "motor MSOM + k-WTA (area F5): the robot's own grasps",
+        inputs=("joint_states", "mns/grasp_event"),
+        outputs=("f5/code", "f5/activity"),
+        params=_MSOM_PARAMS,
+        fixed={"area": "F5"},
+        entry="main_f5",
+    ),
+    NodeSpec(
+        "stsp",
+        "msom",
+        "visual MSOM + k-WTA (area STSp): every grasp seen",
+        inputs=("stsp/input", "mns/grasp_event"),
+        outputs=("stsp/code", "stsp/activity"),
+        params=_MSOM_PARAMS,
+        fixed={"area": "STSp"},
+        entry="main_stsp",
+    ),
+    NodeSpec(
+        "bal_pf",
+        "bal_pf",
+        "PF BAL: backward = mirror code, forward = expected visual code",
+        inputs=("stsp/code", "f5/code"),
+        outputs=("f5/mirror", "f5/mirror/activity", "stsp/expected"),
+        params=(RUN_DIR, *_activity("x^B (mirror) and y^F (expected)", "f5/mirror/activity")),
+    ),
+    NodeSpec(
+        "stsa",
+        "stsa",
+        "STSa on STSp + mirror codes; recognition from the mirror and STSa codes",
+        inputs=("stsp/code", "f5/mirror", "mns/grasp_event"),
+        outputs=("stsa/code", "stsa/activity", "mns/recognition"),
+        params=(
+            RUN_DIR,
+            Param(
+                "recognize_from",
+                "both",
+                "which codes mns/recognition reads: mirror, stsa or both",
+                choices=("mirror", "stsa", "both"),
+            ),
+            *_activity("STSa's activity a", "stsa/activity"),
+            Param(
+                "event_wait",
+                2.0,
+                "seconds a code may wait for its sequence's START",
+                range=(0.01, 60.0),
+            ),
+        ),
+    ),
+)
+
+# Executables beyond one per node: the generic MSOM (its area a parameter) and the CLI.
+EXTRA_EXECUTABLES = {"msom": "mns_ros.nodes.msom:main", "mns": "mns_ros.cli:main"}
+
+
+def node(name: str) -> NodeSpec:
+    """The node of that name; ValueError naming the graph's nodes otherwise."""
+    for spec in GRAPH:
+        if spec.name == name:
+            return spec
+    raise ValueError(f"unknown node {name!r}; the graph has {', '.join(s.name for s in GRAPH)}")
+
+
+def select(names: list[str] | tuple[str, ...] | None) -> tuple[NodeSpec, ...]:
+    """The nodes named (all for None or empty), in the graph's order."""
+    if not names:
+        return GRAPH
+    unknown = [n for n in names if n not in {s.name for s in GRAPH}]
+    if unknown:
+        known = ", ".join(s.name for s in GRAPH)
+        raise ValueError(f"unknown node {', '.join(unknown)}; the graph has {known}")
+    return tuple(s for s in GRAPH if s.name in names)
+
+
+def topics_of(specs: tuple[NodeSpec, ...] = GRAPH, record_only: bool = False) -> list[Topic]:
+    """Every topic the nodes publish, in the declaration's order (``record_only``: only
+    those ``mns demo --record`` keeps), plus /diagnostics."""
+    published = {t for s in specs for t in s.outputs} | {"/diagnostics"}
+    return [t for n, t in TOPICS.items() if n in published and (t.record or not record_only)]
+
+
+def console_scripts() -> list[str]:
+    """setup.py's console_scripts: one per node, plus the generic MSOM and ``mns``."""
+    out = [f"{s.executable} = {s.import_path}:{s.entry}" for s in GRAPH]
+    return out + [f"{name} = {target}" for name, target in EXTRA_EXECUTABLES.items()]
+
+
+def markdown() -> str:
+    """The README's node and topic tables."""
+    lines = ["| node (executable) | does | in | out |", "|---|---|---|---|"]
+    for s in GRAPH:
+        extra = f"; services {', '.join(f'`{v}`' for v in s.services)}" if s.services else ""
+        lines.append(
+            f"| `{s.name}` | {s.summary}{extra} | {', '.join(f'`{t}`' for t in s.inputs)} | "
+            f"{', '.join(f'`{t}`' for t in s.outputs)} |"
+        )
+    lines += ["", "| topic | type | content |", "|---|---|---|"]
+    for t in topics_of():
+        lines.append(f"| `{t.name}` | {t.type.replace('/msg/', '/')} | {t.content} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] == ["--markdown"]:
+        print(markdown())
+    else:
+        print("usage: python -m mns_ros.graph --markdown", file=sys.stderr)
+        raise SystemExit(2)

@@ -1,0 +1,143 @@
+"""What every mns node shares: parameters from the graph declaration, publishers and
+subscriptions typed and profiled by it, bad-input accounting (drop, warn once per cause
+with a rate limit, count on /diagnostics), matches counted both ways, and ``run``, the
+``main`` of every node executable."""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.node import Node
+
+from ..graph import TOPICS, NodeSpec
+from ..ros.diagnostics import match_values, status_array
+from ..ros.introspect import import_type
+from ..ros.qos import profile
+from ..ros.spin import spin_until_stopped
+from .drops import Drops
+from .errors import BadMessage, ParameterError, StartupError
+from .params import Check, declare
+
+__all__ = ["DIAGNOSTICS_PERIOD_S", "MnsNode", "run"]
+
+DIAGNOSTICS_PERIOD_S = 1.0
+
+
+class MnsNode(Node):
+    """Base class of the graph's nodes, one per :class:`~mns_ros.graph.NodeSpec`.
+
+    Parameter values are in ``self.p``. ``self.publisher(topic)`` and
+    ``self.subscription(topic, callback)`` take the topic's type and QoS from the
+    declaration. ``self.parse(convert, ...)`` drops a bad message (counted, warned at most
+    every 10 s per cause); ``self.count(what)`` counts what was processed; both go out on
+    /diagnostics every second, with the endpoints matched to each input and output."""
+
+    CHECKS: Mapping[str, Check] = {}  # extra parameter checks of a subclass
+
+    def __init__(
+        self,
+        spec: NodeSpec,
+        name: str | None = None,
+        defaults: Mapping[str, Any] | None = None,
+        **kwargs: Any,
+    ):
+        super().__init__(name or spec.name, **kwargs)
+        self.spec = spec
+        self._matched_total: dict[str, int] = {}
+        self.p = declare(self, spec.params, {**spec.fixed, **(defaults or {})}, self.CHECKS)
+        self.drop = Drops(self.get_logger().warning)
+        self.stats: dict[str, int] = {}
+        self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
+
+    # --- entities of the declared topics -------------------------------------------------
+    def publisher(self, topic: str):
+        t = TOPICS[topic]
+        events = PublisherEventCallbacks(matched=self._match_counter("subscribers", topic))
+        return self.create_publisher(
+            import_type(t.type), topic, profile(t.qos), event_callbacks=events
+        )
+
+    def subscription(self, topic: str, callback: Callable[[Any], None]):
+        t = TOPICS[topic]
+        events = SubscriptionEventCallbacks(matched=self._match_counter("publishers", topic))
+        return self.create_subscription(
+            import_type(t.type), topic, callback, profile(t.qos), event_callbacks=events
+        )
+
+    def _match_counter(self, side: str, topic: str):
+        """A matched-event callback keeping ``<side>_total/<topic>``: every endpoint the
+        entity has matched since the node started, gone ones included. DDS keeps a dead
+        process's endpoints matched until their lease runs out (~20 s), so only this total
+        shows that a node started again has been matched (mns_ros.ros.matching). On a match
+        /diagnostics goes out at once, so that waiting clients see it."""
+        name = self.resolve_topic_name(topic)
+
+        def on_matched(info) -> None:
+            self._matched_total[f"{side}_total{name}"] = info.total_count
+            self.publish_diagnostics()
+
+        return on_matched
+
+    # --- inputs and accounting -----------------------------------------------------------
+    def parse(self, convert: Callable[..., Any], *args: Any) -> Any:
+        """``convert(*args)``, or None after dropping the message when it raises
+        BadMessage (the one place a callback turns a bad message into a counted drop)."""
+        try:
+            return convert(*args)
+        except BadMessage as exc:
+            self.drop(exc.cause, str(exc))
+            return None
+
+    def count(self, what: str, n: int = 1) -> None:
+        self.stats[what] = self.stats.get(what, 0) + n
+
+    def diagnostic_values(self) -> dict[str, str]:
+        """Extra key/values for /diagnostics; subclasses add their state."""
+        return {}
+
+    def publish_diagnostics(self) -> None:
+        drops = self.drop
+        message = "ok"
+        if drops.total:
+            causes = ", ".join(f"{c} {n}" for c, n in sorted(drops.counts.items()))
+            message = f"dropped {drops.total} bad message(s): {causes}"
+        values = {f"dropped/{c}": str(n) for c, n in sorted(drops.counts.items())}
+        values["dropped/total"] = str(drops.total)
+        values.update({k: str(v) for k, v in sorted(self.stats.items())})
+        values.update(match_values(self))
+        values.update({k: str(v) for k, v in sorted(self._matched_total.items())})
+        values.update(self.diagnostic_values())
+        self._diagnostics.publish(status_array(self, values, message, warn=bool(drops.total)))
+
+
+def _node_name(default: str, argv: Sequence[str]) -> str:
+    """The name the node would have had: a ``__node:=NAME`` remap, else its default."""
+    for a in argv:
+        for prefix in ("__node:=", "__name:="):
+            if a.startswith(prefix):
+                return a[len(prefix) :]
+    return default
+
+
+def run(make: Callable[[], MnsNode], name: str, args: Sequence[str] | None = None) -> int:
+    """``main`` of a node executable: spin until Ctrl-C / SIGTERM; a bad parameter or
+    start-up failure is one line on stderr and exit status 2."""
+    rclpy.init(args=args)
+    try:
+        node = make()
+    except (ParameterError, StartupError) as exc:
+        shown = _node_name(name, sys.argv if args is None else args)
+        print(f"[{shown}] cannot start: {exc}", file=sys.stderr, flush=True)
+        # Leave at once: tearing down a half-built node races the middleware's discovery
+        # threads and crashed (SIGSEGV in destroy_when_not_in_use, about 1 start in 50
+        # under load); a node that never started has nothing to flush or say goodbye to.
+        sys.stdout.flush()
+        os._exit(2)
+    return spin_until_stopped(node)
