@@ -2,9 +2,10 @@
 # files in .venv record what was built from which inputs, so a second run rebuilds nothing
 # that is up to date.
 #
-#   make demo    set up .venv (if needed) and run the main job, `mns demo`
-#   make test    set up .venv (if needed) and run the whole pytest suite
-#   make setup   set up only
+#   make demo       set up .venv (if needed) and run the main job, `mns demo`
+#   make test       set up .venv (if needed) and run the whole pytest suite (ruff included)
+#   make test-unit  the unit tests alone (pytest -m "unit and not slow"), under a minute
+#   make setup      set up only
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
@@ -16,16 +17,19 @@ MSG_SOURCES := $(wildcard msg_defs/msg/*.msg msg_defs/srv/*.srv) msg_defs/CMakeL
 # Tests and demos stay on this host unless told otherwise (never multicast on the LAN).
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: setup demo test clean
+.PHONY: setup demo test test-unit clean
 .DEFAULT_GOAL := demo
 
-setup: $(VENV)/.stamp-package
+setup: $(VENV)/.stamp-kernels
 
 demo: setup
 	$(BIN)/mns demo $(DEMO_ARGS)
 
 test: setup
 	scripts/run-tests.sh $(TEST_ARGS)
+
+test-unit: setup
+	scripts/run-tests.sh -m "unit and not slow" $(TEST_ARGS)
 
 $(VENV)/.stamp-python:
 	scripts/install-system-deps.sh
@@ -43,8 +47,13 @@ $(VENV)/.stamp-msgs: $(VENV)/.stamp-deps $(MSG_SOURCES) scripts/build-msgs.sh
 	scripts/build-msgs.sh $(VENV) $(BUILD)
 	@touch $@
 
-$(VENV)/.stamp-package: $(VENV)/.stamp-msgs setup.py setup.cfg package.xml
+$(VENV)/.stamp-package: $(VENV)/.stamp-msgs setup.py setup.cfg package.xml mns_ros/graph.py
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	@touch $@
+
+# The numba kernels, compiled once into their on-disk cache (not inside a test).
+$(VENV)/.stamp-kernels: $(VENV)/.stamp-package $(wildcard mns_ros/models/*.py)
+	$(BIN)/python -m mns_ros.models.warmup
 	@touch $@
 
 clean:

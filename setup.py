@@ -14,7 +14,9 @@ package_name = "mns_ros"
 here = os.path.dirname(os.path.abspath(__file__))
 
 # The graph declaration, loaded by path: plain Python, no import of the package itself.
-_spec = importlib.util.spec_from_file_location("mns_graph", os.path.join(here, "mns_ros", "graph.py"))
+_spec = importlib.util.spec_from_file_location(
+    "mns_graph", os.path.join(here, "mns_ros", "graph.py")
+)
 graph = importlib.util.module_from_spec(_spec)
 sys.modules["mns_graph"] = graph  # dataclasses look their module up
 _spec.loader.exec_module(graph)

@@ -11,11 +11,11 @@ Arguments:
   respawn:=true       start a node again when it exits (default false)
 """
 
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from launch import LaunchDescription
 from mns_ros.graph import GRAPH
 from mns_ros.paths import default_params_file
 
@@ -48,13 +48,22 @@ def _nodes(context):
 def generate_launch_description() -> LaunchDescription:
     return LaunchDescription(
         [
-            DeclareLaunchArgument("params_file", default_value=default_params_file(),
-                                  description="parameters of every node (ros__parameters form)"),
-            DeclareLaunchArgument("run_dir", default_value="",
-                                  description="trained run directory; empty: the params file's"),
-            DeclareLaunchArgument("namespace", default_value="", description="the graph's namespace"),
-            DeclareLaunchArgument("respawn", default_value="false",
-                                  description="restart nodes that exit"),
+            DeclareLaunchArgument(
+                "params_file",
+                default_value=default_params_file(),
+                description="parameters of every node (ros__parameters form)",
+            ),
+            DeclareLaunchArgument(
+                "run_dir",
+                default_value="",
+                description="trained run directory; empty: the params file's",
+            ),
+            DeclareLaunchArgument(
+                "namespace", default_value="", description="the graph's namespace"
+            ),
+            DeclareLaunchArgument(
+                "respawn", default_value="false", description="restart nodes that exit"
+            ),
             OpaqueFunction(function=_nodes),
         ]
     )

@@ -28,6 +28,13 @@ def pytest_report_header(config):
     )
 
 
+def pytest_collection_modifyitems(config, items):
+    """Every test says what it needs: unit (in-process) or graph (processes over DDS)."""
+    unmarked = [i.nodeid for i in items if not any(i.iter_markers(n) for n in ("unit", "graph"))]
+    if unmarked:
+        raise pytest.UsageError(f"tests without a unit or graph marker: {unmarked[:5]}")
+
+
 def pytest_sessionfinish(session, exitstatus):
     if exitstatus == 0:
         shutil.rmtree(_LOG_DIR, ignore_errors=True)

@@ -22,6 +22,8 @@ from mns_ros.data.dataset import GraspDataset
 from mns_ros.ros.introspect import type_string
 from mns_ros.ros.samples import same_message
 
+pytestmark = pytest.mark.unit
+
 
 def write_bag(path: Path, items, storage: str = "mcap", finish: bool = True, flush_every: int = 0):
     """items: (topic, timestamp ns, message). ``finish=False`` leaves the bag as a killed
@@ -66,7 +68,7 @@ def test_written_bag_reads_back_with_rosbags_anyreader(tmp_path, storage):
             if c.topic == "/mns/grasp_event"
         ]
     expected = {}
-    for topic, _, msg in items:
+    for topic, _, _msg in items:
         expected[topic] = expected.get(topic, 0) + 1
     assert counts == expected
     assert types["/stsp/input"] == "mns_msgs/msg/Keypoints"

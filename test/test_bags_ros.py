@@ -27,6 +27,8 @@ from helpers import (
 from mns_ros.bags import mcap_salvage
 from mns_ros.bags.reader import open_bag, read_messages
 
+pytestmark = pytest.mark.graph
+
 PUBLISHER = str(Path(__file__).with_name("bag_publisher.py"))
 MNS = str(Path(sys.executable).with_name("mns"))
 

@@ -8,6 +8,8 @@ import pytest
 
 from mns_ros.bags import types as bag_types
 
+pytestmark = pytest.mark.unit
+
 STANDARD = (
     "sensor_msgs/msg/JointState",
     "sensor_msgs/msg/Image",

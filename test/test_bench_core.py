@@ -7,6 +7,8 @@ import json
 
 import pytest
 
+pytestmark = pytest.mark.unit
+
 KEYS = (
     "msom_16x16x40_steps_per_s",
     "msom_12x12x16_steps_per_s",

@@ -5,11 +5,14 @@ each other (a model saved by an older ExecutivePolicy layout fails here, not in 
 import os
 
 import numpy as np
+import pytest
 
 from mns_ros.body import GRASPS, HOME
 from mns_ros.data.dataset import GraspDataset
 from mns_ros.motor import executive as ex
 from mns_ros.motor.train import load_policy
+
+pytestmark = pytest.mark.unit
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

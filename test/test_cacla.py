@@ -8,6 +8,8 @@ from mns_ros.models.cacla import CACLA
 from mns_ros.models.io import ModelFileError
 from mns_ros.models.mlp import MLP
 
+pytestmark = pytest.mark.unit
+
 
 def tiny(w1, b1, w2, b2, output):
     net = MLP(1, 1, 1, output, rng=0)

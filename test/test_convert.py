@@ -19,6 +19,8 @@ from mns_ros.nodes.messages import (
     retina_array,
 )
 
+pytestmark = pytest.mark.unit
+
 NAMES = [f"j{i}" for i in range(16)]
 
 
@@ -91,3 +93,20 @@ def test_activity_image():
     assert (img.width, img.height, img.encoding, img.step) == (48, 48, "mono8", 48)
     px = np.frombuffer(bytes(img.data), np.uint8).reshape(48, 48)
     assert px[0, 0] == 0 and px[-1, -1] == 255
+
+
+def test_commands_by_joint_name():
+    from mns_ros.nodes.errors import BadMessage
+    from mns_ros.nodes.messages import command_targets
+
+    names = ["a", "b", "c"]
+    q = command_targets(JointState(name=["c", "a"], position=[3.0, 1.0]), names, np.zeros(3))
+    assert q.tolist() == [1.0, 0.0, 3.0]
+    for msg, cause in [
+        (JointState(name=["a", "z"], position=[0.0, 0.0]), "unknown_joint_names"),
+        (JointState(name=["a"], position=[]), "wrong_length"),
+        (JointState(name=["a"], position=[float("nan")]), "nan"),
+    ]:
+        with pytest.raises(BadMessage) as e:
+            command_targets(msg, names, np.zeros(3))
+        assert e.value.cause == cause

@@ -13,6 +13,8 @@ from mns_ros.data.dataset import GraspDataset
 from mns_ros.data.stats import dataset_stats
 from mns_ros.sim.kinematics import JOINT_RANGE
 
+pytestmark = pytest.mark.unit
+
 
 def synthetic(n=5, seed=0):
     rng = np.random.default_rng(seed)

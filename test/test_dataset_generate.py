@@ -9,6 +9,8 @@ from mns_ros.motor import executive as ex
 from mns_ros.pipeline.generate import build_dataset, generate, record_instances
 from mns_ros.sim.camera import PinholeCamera, rotate_about_workspace
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.fixture(scope="module")
 def policy():

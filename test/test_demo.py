@@ -5,6 +5,10 @@ session's `demo_recording` (with --record; its bag is examined in test_replay.py
 
 from __future__ import annotations
 
+import pytest
+
+pytestmark = pytest.mark.graph
+
 
 def test_demo_runs_end_to_end_and_reports_every_perspective(demo_recording, graph_run):
     out, result, picture = demo_recording.proc, demo_recording.result, demo_recording.picture

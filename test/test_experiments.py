@@ -11,6 +11,8 @@ import pytest
 from mns_ros.models.bal import BAL
 from mns_ros.pipeline import experiments as E
 
+pytestmark = pytest.mark.unit
+
 
 def test_data_sets_are_as_the_thesis_describes():
     rng = np.random.default_rng(0)

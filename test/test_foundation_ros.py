@@ -11,6 +11,8 @@ import pytest
 
 from mns_ros.ros.samples import MNS_MSG_TYPES, same_message, sample_message
 
+pytestmark = pytest.mark.graph
+
 DISCOVERY_TIMEOUT_S = 20.0
 
 

@@ -10,6 +10,8 @@ import pytest
 from mns_ros.nodes.errors import BadMessage
 from mns_ros.nodes.gate import Final, Reset, SequenceGate, Step
 
+pytestmark = pytest.mark.unit
+
 MS = 1_000_000
 
 
@@ -142,3 +144,15 @@ def test_protocol_errors_are_named():
     with pytest.raises(BadMessage) as e:
         gate.on_end(1, 0, 1)
     assert e.value.cause == "repeated_end"
+
+
+def test_gate_clear_starts_a_new_timeline():
+    g = SequenceGate()
+    g.on_start(1, 100)
+    g.on_input(100, "a")
+    g.clear()
+    assert g.active is None and g.last_input_ns == -1
+    # the same id and earlier stamps are welcome after the reset (a bag played again)
+    acts = g.on_start(1, 10) + g.on_input(10, "x") + g.on_end(1, 10, 1)
+    assert [a.payload for a in acts if isinstance(a, Step)] == ["x"]
+    assert [a for a in acts if isinstance(a, Final)][0].payloads == ("x",)

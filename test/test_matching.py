@@ -2,7 +2,11 @@
 directions are needed, and a node started again is recognised by the other nodes'
 cumulative counts while the old process's endpoints still count as matched."""
 
+import pytest
+
 from mns_ros.ros.matching import not_rejoined, unheard, unmatched
+
+pytestmark = pytest.mark.unit
 
 
 def diag(pid, **counts):

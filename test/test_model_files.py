@@ -9,6 +9,8 @@ from mns_ros.body import GRASPS, grasp_index
 from mns_ros.data.dataset import GraspDataset
 from mns_ros.models.io import ModelFileError, load_npz, save_npz
 
+pytestmark = pytest.mark.unit
+
 
 def small_dataset(n_per_grasp=3, seed=0):
     rng = np.random.default_rng(seed)

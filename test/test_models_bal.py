@@ -13,6 +13,8 @@ from mns_ros.models.io import ModelFileError
 from mns_ros.models.kwta import kwta
 from mns_ros.models.metrics import association_measures
 
+pytestmark = pytest.mark.unit
+
 
 def s(v):
     return 1.0 / (1.0 + math.exp(-v))
@@ -91,7 +93,7 @@ def test_learns_a_one_to_one_association_both_ways():
     )
     after = b.evaluate(X, Y)
     assert [s if isinstance(s, int) else s[0] for s in seen] == list(range(1, 401))
-    for e, now, reported in (s for s in seen if not isinstance(s, int)):
+    for _e, now, reported in (s for s in seen if not isinstance(s, int)):
         np.testing.assert_array_equal(now, reported)  # the callback sees its epoch's weights
     assert (before["pat_succ_F"] < 0.5).all() and (before["pat_succ_B"] < 0.5).all()
     for key in ("pat_succ_F", "pat_succ_B", "bit_succ_F", "bit_succ_B"):

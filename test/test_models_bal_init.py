@@ -8,6 +8,8 @@ import pytest
 
 from mns_ros.models.bal import BAL
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.mark.parametrize(
     "init, power, fan_x",

@@ -9,6 +9,8 @@ import pytest
 from mns_ros.models.generec import GeneRec, reference_step
 from mns_ros.models.io import ModelFileError
 
+pytestmark = pytest.mark.unit
+
 
 def test_kernel_matches_numpy_transcription():
     rng = np.random.default_rng(0)

@@ -7,6 +7,8 @@ import pytest
 
 from mns_ros.models.kwta import code_from_indices, kwta, kwta_indices
 
+pytestmark = pytest.mark.unit
+
 
 def test_k_smallest_become_one():
     d = np.array([0.5, 0.1, 0.9, 0.3, 0.7])

@@ -9,6 +9,8 @@ import pytest
 
 from mns_ros.models import metrics as M
 
+pytestmark = pytest.mark.unit
+
 
 def test_map_measures():
     winners = np.array([0, 0, 1, 3])

@@ -12,6 +12,8 @@ from mns_ros.models.io import ModelFileError
 from mns_ros.models.kwta import kwta
 from mns_ros.models.msom import MSOM, reference_train_step
 
+pytestmark = pytest.mark.unit
+
 
 def test_two_hand_computed_steps():
     # 1x2 map, one input component; sigma fixed at 1, so h(neighbour) = exp(-1).

@@ -10,6 +10,8 @@ import pytest
 from mns_ros.models.io import ModelFileError
 from mns_ros.models.som import STSa
 
+pytestmark = pytest.mark.unit
+
 
 def _map(normalize="none", **kw):
     m = STSa(

@@ -12,6 +12,8 @@ from mns_ros.motor.train import Profile, evaluate, load_policy, train
 from mns_ros.sim import tasks
 from mns_ros.sim.arm import ArmSim
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):

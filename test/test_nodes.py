@@ -10,14 +10,14 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
 from geometry_msgs.msg import Point
 from helpers import client_of
 from sensor_msgs.msg import JointState
 
 from mns_ros.client import ClientError, GraspStatus
-from mns_ros.nodes.gate import Final, SequenceGate, Step
+
+pytestmark = pytest.mark.graph
 
 
 def node_argv(executable: str, *params: str) -> list[str]:
@@ -49,7 +49,8 @@ def test_bad_parameters_and_damaged_runs_stop_a_node_naming_what_is_wrong(
         (
             "bal_pf",
             ["run_dir:=/nonexistent/run"],
-            "parameter 'run_dir' = '/nonexistent/run': no such directory /nonexistent/run; allowed: ",
+            "parameter 'run_dir' = '/nonexistent/run': no such directory /nonexistent/run; "
+            "allowed: ",
         ),
         ("bal_pf", [f"run_dir:={damaged}"], "missing pf_bal.npz (the PF BAL net)"),
         (
@@ -86,62 +87,6 @@ def test_bad_parameters_and_damaged_runs_stop_a_node_naming_what_is_wrong(
             err,
         )
         assert "Traceback" not in err
-
-
-def test_camera_projects_as_the_dataset_was_made(graph_run):
-    """A self grasp's keypoints through the camera node's projection equal the run's
-    dataset rows made from the same trajectory (thesis rotation method, same eye, same
-    rescaling) - so the live STSp sees what it was trained on."""
-    from mns_ros.data.dataset import to_unit
-    from mns_ros.nodes.camera import eye_of, retina_views
-    from mns_ros.pipeline.generate import perspective_pixels
-    from mns_ros.sim import camera as cam
-
-    ds = graph_run.dataset()
-    enc = graph_run.encoding()
-    eye, axis, _ = eye_of(ds.meta)
-    rng = np.random.default_rng(0)
-    points = np.array([-0.25, 0.1, 0.05]) + rng.normal(0, 0.05, (20, 3))  # arm-like points in view
-    views = retina_views(eye, axis, enc, points, 0, 0)
-    expected = to_unit(perspective_pixels(points[None], cam.PinholeCamera.eye()), ds.retina_range)[
-        :, 0
-    ]
-    assert [p for p, _ in views] == [0, 90, 180, 270]
-    assert np.array_equal(
-        np.array([r for _, r in views]), expected
-    )  # the very numbers of a dataset row
-    # the demonstrator standing at 90 deg shows what the 90 deg rotation of the robot shows
-    other = retina_views(eye, axis, enc, cam.rotate_about_workspace(points, 90), 1, 90)
-    assert other[0][0] == 90 and np.allclose(other[0][1], expected[1], atol=1e-12)
-
-
-def test_commands_by_joint_name():
-    from mns_ros.nodes.errors import BadMessage
-    from mns_ros.nodes.messages import command_targets
-
-    names = ["a", "b", "c"]
-    q = command_targets(JointState(name=["c", "a"], position=[3.0, 1.0]), names, np.zeros(3))
-    assert q.tolist() == [1.0, 0.0, 3.0]
-    for msg, cause in [
-        (JointState(name=["a", "z"], position=[0.0, 0.0]), "unknown_joint_names"),
-        (JointState(name=["a"], position=[]), "wrong_length"),
-        (JointState(name=["a"], position=[float("nan")]), "nan"),
-    ]:
-        with pytest.raises(BadMessage) as e:
-            command_targets(msg, names, np.zeros(3))
-        assert e.value.cause == cause
-
-
-def test_gate_clear_starts_a_new_timeline():
-    g = SequenceGate()
-    g.on_start(1, 100)
-    g.on_input(100, "a")
-    g.clear()
-    assert g.active is None and g.last_input_ns == -1
-    # the same id and earlier stamps are welcome after the reset (a bag played again)
-    acts = g.on_start(1, 10) + g.on_input(10, "x") + g.on_end(1, 10, 1)
-    assert [a.payload for a in acts if isinstance(a, Step)] == ["x"]
-    assert [a for a in acts if isinstance(a, Final)][0].payloads == ("x",)
 
 
 def test_graph_commands_reject_bad_invocations_in_one_line(mns, tmp_path):

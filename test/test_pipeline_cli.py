@@ -11,6 +11,8 @@ from test_pipeline_run import TINY
 
 from mns_ros.data.synthetic import synthetic_dataset
 
+pytestmark = pytest.mark.unit
+
 SET = [a for item in TINY for a in ("--set", item)]
 
 
@@ -99,22 +101,11 @@ def test_bad_invocations_are_one_line_errors(mns, dataset_file, tmp_path):
     one_line_error(mns("report", str(tmp_path)), "missing run.json")
 
 
-def test_without_a_dataset_level_1_is_asked_of_the_body(mns, tmp_path):
-    from mns_ros.pipeline import level1
-
-    if level1.available():  # with the body, `mns train` would run level 1 in full
-        pytest.skip("the body is installed: level 1 runs instead of this error")
-    proc = mns("train", "--out", str(tmp_path / "r"))
-    one_line_error(proc, "level 1")
-
-
 def test_levels_2_to_4_train_from_an_imported_csv_dataset_alone(mns, tmp_path):
     """A dataset that exists only as CSV files (mns dataset export/import, the body's one
     CSV format) trains a run whose dataset equals the CSV's content."""
-    csv_io = pytest.importorskip(
-        "mns_ros.data.csv_io",
-        reason="the body's CSV format (mns_ros.data.csv_io) is not in this build yet",
-    )
+    from mns_ros.data import csv_io
+
     ds = synthetic_dataset(6, seed=0, spread=2.0)
     csv_io.export_csv(ds, str(tmp_path / "csv"))
     out = tmp_path / "run"

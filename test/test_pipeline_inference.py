@@ -14,6 +14,8 @@ from mns_ros.pipeline.evaluate import Codes
 from mns_ros.pipeline.inference import AreaCoder, Encoding, Readout
 from mns_ros.pipeline.rundir import RunDir
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):

@@ -8,6 +8,8 @@ import pytest
 
 from mns_ros.pipeline import profiles
 
+pytestmark = pytest.mark.unit
+
 BUDGET = {
     "level1.instances",
     "f5.epochs",

@@ -19,6 +19,8 @@ from mns_ros.pipeline.evaluate import Codes
 from mns_ros.pipeline.rundir import FILES, RunDir, RunDirError
 from mns_ros.pipeline.train import train_run
 
+pytestmark = pytest.mark.unit
+
 TINY = [
     "f5.epochs=30",
     "stsp.epochs=30",

@@ -117,23 +117,28 @@ def differences(rec: Sequence, rep: Sequence) -> list[str]:
         a, b = rec.final(key), rep.final(key)
         if (a is None) != (b is None) or (a is not None and _code(a) != _code(b)):
             out.append(
-                f"final {key} code: recorded {a and list(a.active)}, replayed {b and list(b.active)}"
+                f"final {key} code: recorded {a and list(a.active)}, replayed "
+                f"{b and list(b.active)}"
             )
-        live = lambda s: {int(c.step): _code(c) for c in s.codes[key] if not c.final and c.step < T}
+        live = lambda s, key=key: {
+            int(c.step): _code(c) for c in s.codes[key] if not c.final and c.step < T
+        }
         if live(rec) != live(rep):
             a, b = live(rec), live(rep)
             steps = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
             out.append(
                 f"live {key} codes differ at steps {steps[:5]} (of {T}): recorded "
-                f"{[a.get(k, (None,))[:3] for k in steps[:2]]}, replayed {[b.get(k, (None,))[:3] for k in steps[:2]]}"
+                f"{[a.get(k, (None,))[:3] for k in steps[:2]]}, replayed "
+                f"{[b.get(k, (None,))[:3] for k in steps[:2]]}"
             )
     for source in ("mirror", "stsa"):
         a, b = rec.final_recognition(source), rep.final_recognition(source)
         if (a is None) != (b is None) or (a is not None and _recognition(a) != _recognition(b)):
             out.append(
-                f"final recognition from {source}: recorded {a and a.grasp}, replayed {b and b.grasp}"
+                f"final recognition from {source}: recorded {a and a.grasp}, replayed "
+                f"{b and b.grasp}"
             )
-        live = lambda s: {
+        live = lambda s, source=source: {
             int(r.step): _recognition(r)
             for r in s.recognitions
             if r.source == source and not r.final and r.step < T

@@ -2,7 +2,11 @@
 
 import argparse
 
+import pytest
+
 from mns_ros.bench import sim as bench_sim
+
+pytestmark = pytest.mark.unit
 
 
 def test_bench_sim_runs_with_the_hand_in_contact():

@@ -9,6 +9,8 @@ from mns_ros.motor.demonstrator import compare_with_rotation
 from mns_ros.sim import tasks
 from mns_ros.sim.arm import ArmSim
 
+pytestmark = pytest.mark.unit
+
 
 def test_demonstrator_view_agrees_with_the_rotation_method():
     # any deterministic policy will do: the property is about frames and physics

@@ -11,6 +11,8 @@ from mns_ros.sim.arm import ArmSim
 from mns_ros.sim.camera import PinholeCamera, retina_range, rotate_about_workspace
 from mns_ros.sim.tasks import WORKSPACE_CENTRE
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.fixture(scope="module")
 def sim():

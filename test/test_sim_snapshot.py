@@ -5,6 +5,8 @@ import pytest
 
 from mns_ros.motor import executive as ex
 
+pytestmark = pytest.mark.unit
+
 
 def test_snapshot_writes_eye_and_overview(tmp_path):
     from PIL import Image

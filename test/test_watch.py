@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import sys
 
+import pytest
+
 from mns_ros.cli.watch import render_grid
+
+pytestmark = pytest.mark.graph
 
 
 def test_render_grid_marks_active_units_row_major():

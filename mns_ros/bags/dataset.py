@@ -14,22 +14,26 @@ A grasp whose visual steps or perspectives are incomplete raises ValueError nami
 
 from __future__ import annotations
 
+import hashlib
+import os
+import shutil
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..body import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES
 from ..data.dataset import GraspDataset, to_unit
+from ..files import dir_sha256
+from ..pipeline.rundir import RunDir, RunDirError
+from ..pipeline.sources import SourceError
+from ..ros.stamps import stamp_ns
 from .grasps import GRASP_EVENT_TOPIC, GraspSequence, grasp_sequences
 from .reader import Bag, BagError, open_bag, read_messages
 
 JOINT_TOPIC = "/joint_states"
 VISUAL_TOPIC = "/stsp/input"
-
-
-def _stamp_ns(header) -> int:
-    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
 
 
 class JointTrack:
@@ -49,7 +53,7 @@ class JointTrack:
                         f"joint(s) {', '.join(missing)}"
                     )
                 cols = index[names] = [names.index(j) for j in joint_names]
-            stamps.append(_stamp_ns(m.message.header))
+            stamps.append(stamp_ns(m.message.header.stamp))
             rows.append(np.asarray(m.message.position, dtype=np.float64)[cols])
         if not stamps:
             raise ValueError(f"bag '{bag.path}' holds no joint states on {topic}")
@@ -88,7 +92,7 @@ def visual_rows(seq: GraspSequence, topic: str = VISUAL_TOPIC) -> tuple[np.ndarr
                 f"grasp {g.sequence_id}: Keypoints step {kp.step} at {p} deg has "
                 f"{len(kp.retina)} retina values, expected {N_RETINA}"
             )
-        by_view[p][int(kp.step)] = (_stamp_ns(kp.header), list(kp.retina))
+        by_view[p][int(kp.step)] = (stamp_ns(kp.header.stamp), list(kp.retina))
     seen = max((max(v) + 1 for v in by_view.values() if v), default=0)
     steps = g.steps or seen
     if steps < 1:
@@ -187,3 +191,78 @@ def dataset_from_bags(
         np.asarray(retina_range, dtype=np.float64),
         meta,
     )
+
+
+def source_from_bags(bags: list[str], encoding_run: str) -> tuple[GraspDataset, dict[str, Any]]:
+    """The robot's own complete grasps in rosbag2 bags (mns_ros.bags.dataset_from_bags);
+    joint states are rescaled with the encoding of the run the graph ran on when recording
+    (the retina values in the bag already are)."""
+
+    rd = RunDir(encoding_run)
+    try:
+        enc = rd.encoding()
+    except RunDirError as exc:
+        raise SourceError(f"--encoding {exc}") from None
+    for b in bags:
+        if not Path(b).exists():
+            raise SourceError(f"--from-bag {b}: no such bag")
+    try:
+        ds = dataset_from_bags(
+            bags, enc.joint_names, enc.joint_range, enc.retina_range, actor="self"
+        )
+    except (BagError, ValueError) as exc:
+        raise SourceError(f"--from-bag: {exc}") from None
+    # The retina values in the bag come from the eye of the recording run's camera node
+    # (its dataset's): a run trained on them must look through the same eye.
+    if rd.file("dataset.npz").is_file():
+        try:
+            recorded_with = rd.dataset().meta
+        except RunDirError as exc:
+            raise SourceError(f"--encoding {exc}") from None
+        for key in ("camera", "workspace_axis", "control_dt"):
+            if key in recorded_with:
+                ds.meta[key] = recorded_with[key]
+    policy = recording_policy(Path(encoding_run))
+    h = hashlib.sha256()
+    for b in bags:
+        p = Path(b)
+        h.update(dir_sha256(p).encode() if p.is_dir() else p.read_bytes())
+    return ds, {
+        "kind": "bags",
+        "path": [os.path.abspath(b) for b in bags],
+        "sha256": h.hexdigest(),
+        "encoding_from": os.path.abspath(encoding_run),
+        "skipped": ds.meta.get("skipped", []),
+        "executive_policy": None if policy is None else str(policy.resolve()),
+    }
+
+
+POLICY_FILE = "executive.npz"
+
+
+def recording_policy(run: Path) -> Path | None:
+    """The executive policy a run's graph moves the arm with (the cacla_motor node's
+    choice within the run: RUN/executive.npz, else RUN/level1/motor/executive.npz), or None."""
+    for p in (run / POLICY_FILE, run / "level1" / "motor" / POLICY_FILE):
+        if p.is_file():
+            return p
+    return None
+
+
+def adopt_policy(source: dict[str, Any], out: Path) -> Path | None:
+    """A run trained on bags moves the arm as the graph that recorded them did: the
+    recording run's executive policy (``source['executive_policy']``) is copied into
+    ``out`` as executive.npz, which cacla_motor loads with the run. Returns the copy."""
+    policy = source.get("executive_policy")
+    if not policy:
+        return None
+    dest = out / POLICY_FILE
+    tmp = out / (POLICY_FILE + ".tmp")
+    try:
+        shutil.copyfile(policy, tmp)
+        os.replace(tmp, dest)
+    except OSError as exc:
+        raise SourceError(
+            f"cannot copy the recording run's executive policy {policy} into {out}: {exc}"
+        ) from None
+    return dest

@@ -230,7 +230,8 @@ def _wait_for_subscribers(
         while player.subscribers_unmatched() and not should_stop():
             if time.monotonic() >= deadline:
                 log(
-                    f"warning: subscribers on {', '.join(player.subscribers_unmatched())} have not matched "
+                    f"warning: subscribers on {', '.join(player.subscribers_unmatched())} have not "
+                    "matched "
                     f"after {MATCH_GRACE_S:g} s (incompatible QoS?); playing without them"
                 )
                 break

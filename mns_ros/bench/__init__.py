@@ -11,3 +11,5 @@ A module is imported only when its benchmark runs (``mns bench`` reads the docst
 from the source). ``run`` raises ValueError for a bad option (exit 2) and RuntimeError
 for a run that failed (exit 1). Names starting with ``_`` are not benchmarks.
 """
+
+__all__: list[str] = []  # benchmarks are run by name, not imported

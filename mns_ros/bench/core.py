@@ -86,7 +86,7 @@ def msom_figures(seconds: float) -> dict:
         seqs = _sequences(rng, 40, 20, dim)
         m = MSOM(rows, rows, dim, alpha=0.3, beta=0.7, gamma=0.1, seed=0)
         m.train(seqs[:1], 1, progress=False)  # load the compiled kernel
-        dt = _best(lambda: m.train(seqs, 1, progress=False), seconds)
+        dt = _best(lambda m=m, seqs=seqs: m.train(seqs, 1, progress=False), seconds)
         out[f"msom_{rows}x{rows}x{dim}_steps_per_s"] = 40 * 20 / dt
     # the plain numpy step, on the 16x16x40 map
     seqs = _sequences(rng, 4, 20, 40)
@@ -232,7 +232,8 @@ def rows(r: dict) -> list[tuple[str, str, str]]:
         (
             "MSOM 16x16x40 training",
             f"{n(r['msom_16x16x40_steps_per_s'])} steps/s",
-            f"x{r['msom_speedup_vs_reference']:.1f} the numpy step; x{r['msom_floor_ratio']:.2f} the floor 40,000",
+            f"x{r['msom_speedup_vs_reference']:.1f} the numpy step; x{r['msom_floor_ratio']:.2f} "
+            "the floor 40,000",
         ),
         ("MSOM 12x12x16 training", f"{n(r['msom_12x12x16_steps_per_s'])} steps/s", ""),
         (
@@ -260,7 +261,8 @@ def rows(r: dict) -> list[tuple[str, str, str]]:
             "BAL achieved",
             f"{r['bal_gflops']:.1f} GFLOP/s",
             f"x{r['bal_vs_numpy_matvec']:.2f} numpy matrix-vector (floor x0.5); 1 thread "
-            f"{r['bal_gflops_1_thread']:.1f}; dense-equivalent {r['bal_dense_equivalent_gflops']:.1f}",
+            f"{r['bal_gflops_1_thread']:.1f}; dense-equivalent "
+            f"{r['bal_dense_equivalent_gflops']:.1f}",
         ),
         (
             "BAL robotic schedule",

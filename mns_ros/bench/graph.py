@@ -88,7 +88,7 @@ def _keypoints_track(n: int):
     sim.reset(HOME)
     rng = np.random.default_rng(0)
     out = []
-    for i in range(n):
+    for _i in range(n):
         sim.set_posture(HOME + rng.normal(0, 0.03, 16) * (np.arange(16) < 7), "other")
         out.append(sim.keypoints("other"))
     return np.array(out)

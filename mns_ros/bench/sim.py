@@ -7,7 +7,8 @@ same state:
 - ours: the ArmSim control loop a node runs -- per control step set 16 targets, step
   ``substeps`` mj_steps, read the joint positions, keypoints and contacts.
 Reports steps/s for both (medians of alternating blocks), our overhead over bare (median
-of the pairwise ratios), and the real-time factor (simulated seconds per wall second). Floors (issue 4): realtime_factor >= 10, overhead <= 20 %.
+of the pairwise ratios), and the real-time factor (simulated seconds per wall second). Floors
+(issue 4): realtime_factor >= 10, overhead <= 20 %.
 """
 
 from __future__ import annotations

@@ -16,6 +16,8 @@ import sys
 from .. import __version__
 from ._errors import CliError
 
+__all__ = ["CliError", "build_parser", "main"]
+
 
 def verb_modules() -> list:
     """The verb modules, in the order `mns --help` lists them."""

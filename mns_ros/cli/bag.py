@@ -170,7 +170,8 @@ def cmd_info(args: argparse.Namespace) -> int:
     if found:
         w = max(5, *(len(str(g.sequence_id)) for g in found))  # ids may be large (random start)
         print(
-            f"  {'seq':>{w}}  {'grasp':<10} {'actor':<6} {'view':>4}  {'start_s':>8}  {'length_s':>8}  "
+            f"  {'seq':>{w}}  {'grasp':<10} {'actor':<6} {'view':>4}  {'start_s':>8}  "
+            f"{'length_s':>8}  "
             f"{'steps':>5}  success"
         )
         for g in found:
@@ -184,7 +185,8 @@ def cmd_info(args: argparse.Namespace) -> int:
                 else ("  (no END)" if g.start_event is not None else "  (no START)")
             )
             print(
-                f"  {g.sequence_id:>{w}}  {g.grasp:<10} {g.actor:<6} {g.perspective:>4}  {start:>8}  "
+                f"  {g.sequence_id:>{w}}  {g.grasp:<10} {g.actor:<6} {g.perspective:>4}  "
+                f"{start:>8}  "
                 f"{length:>8}  {steps:>5}  {ok}{tail}"
             )
     return 0

@@ -48,13 +48,13 @@ def ros_round_trips(timeout: float) -> list[tuple[str, bool, str]]:
             sub = None
             try:
                 t0 = time.monotonic()
-                if not poll_until(lambda: node.count_publishers(topic) > 0, timeout):
+                if not poll_until(lambda t=topic: node.count_publishers(t) > 0, timeout):
                     results.append((type_name, False, f"no publisher discovered in {timeout:g} s"))
                     continue
                 sub = node.create_subscription(
                     import_type(type_name), topic, got.append, subscription_qos(node, topic)
                 )
-                ok = poll_until(lambda: bool(got), timeout, node)
+                ok = poll_until(lambda g=got: bool(g), timeout, node)
                 dt = time.monotonic() - t0
                 if not ok:
                     results.append((type_name, False, f"no message within {timeout:g} s"))
@@ -118,7 +118,8 @@ def run(args: argparse.Namespace) -> int:
     width = max(len(r[0]) for r in rows)
     print(
         f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')} "
-        f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '(unset: SUBNET)')}"
+        "ROS_AUTOMATIC_DISCOVERY_RANGE="
+        + os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "(unset: SUBNET)")
     )
     for name, ok, note, _ in rows:
         print(f"{name:<{width}}  {'ok  ' if ok else 'FAIL'}  {note}")

@@ -114,7 +114,8 @@ def run_generate(args: argparse.Namespace) -> int:
     ds.save(args.out)
     rates = ", ".join(f"{g} {v:.2f}" for g, v in ds.meta["success_rate"].items())
     print(
-        f"wrote {args.out}: {len(ds)} instances, steps {ds.lengths.min()}-{ds.lengths.max()}, success {rates}"
+        f"wrote {args.out}: {len(ds)} instances, steps {ds.lengths.min()}-{ds.lengths.max()}, "
+        f"success {rates}"
     )
     return 0
 

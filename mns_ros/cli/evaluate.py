@@ -40,7 +40,8 @@ def text(m: dict) -> str:
         e = m["msom"][area]
         out.append(
             _line(area, e, ("wd", "entropy", "qe", "te"))
-            + f"  ({e.get('rows', '?')}x{e.get('cols', '?')}, k {e.get('k', '?')}, code {e.get('response', '?')})"
+            + f"  ({e.get('rows', '?')}x{e.get('cols', '?')}, k {e.get('k', '?')}, code "
+            f"{e.get('response', '?')})"
         )
     c = m["codes"]
     out.append(
@@ -50,7 +51,8 @@ def text(m: dict) -> str:
     b = m["bal"]
     ti = b.get("train_instances", {})
     out.append(
-        f"bal ({b.get('nets')} nets, train; mean; pairs from {ti.get('phase1')}/{ti.get('phase2')} instances, "
+        f"bal ({b.get('nets')} nets, train; mean; pairs from {ti.get('phase1')}/{ti.get('phase2')} "
+        "instances, "
         f"pruning {b.get('prune')}):"
     )
     for ph in ("phase1", "phase2"):
@@ -74,8 +76,10 @@ def text(m: dict) -> str:
         s = m["stsa"].get(split)
         if s:
             out.append(
-                f"stsa ({split}): grasp {s['grasp_accuracy']:.3f}, perspective {s['perspective_accuracy']:.3f} "
-                f"(chance 0.25), overlap same grasp/other view {s['overlap']['same_grasp_other_perspective']:.3f} "
+                f"stsa ({split}): grasp {s['grasp_accuracy']:.3f}, perspective "
+                f"{s['perspective_accuracy']:.3f} "
+                "(chance 0.25), overlap same grasp/other view "
+                f"{s['overlap']['same_grasp_other_perspective']:.3f} "
                 f"vs other grasp {s['overlap']['other_grasp']:.3f}"
             )
     return "\n".join(out)

@@ -82,7 +82,8 @@ def run_train(args: argparse.Namespace) -> int:
     )
     last = s["grasp_curve"][-1] if s["grasp_curve"] else {}
     print(
-        f"wrote {args.out}/executive.npz  (reach {s['reach_seconds']:.0f} s, grasp {s['grasp_seconds']:.0f} s; "
+        f"wrote {args.out}/executive.npz  (reach {s['reach_seconds']:.0f} s, grasp "
+        f"{s['grasp_seconds']:.0f} s; "
         f"reach within 4 mm {s['reach_eval_kinematic']['reached']:.2f}; last training success "
         + ", ".join(f"{g} {last.get(g, 0):.2f}" for g in ("power", "side", "precision"))
         + ")"

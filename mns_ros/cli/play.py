@@ -89,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     log(
-        f"published {stats.message_count} messages ({stats.loops} complete plays) in {stats.seconds:.2f} s"
+        f"published {stats.message_count} messages ({stats.loops} complete plays) in "
+        f"{stats.seconds:.2f} s"
     )
     return 0

@@ -62,6 +62,7 @@ def run_snapshot(args: argparse.Namespace) -> int:
             ) from None
         raise
     print(
-        f"wrote {args.out}: {info['grasp']} grasp by the {info['who']}, object {info['lifted'] * 100:.1f} cm up"
+        f"wrote {args.out}: {info['grasp']} grasp by the {info['who']}, object "
+        f"{info['lifted'] * 100:.1f} cm up"
     )
     return 0

@@ -17,8 +17,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "train",
         help="train F5, STSp, BAL and STSa (levels 2-4) into a run directory",
-        description="Train the F5 and STSp MSOMs, the PF BAL nets (phases 1 and 2) and STSa on a grasp "
-        "dataset, hold out a share of the instances, evaluate on both splits and write a "
+        description="Train the F5 and STSp MSOMs, the PF BAL nets (phases 1 and 2) and STSa on "
+        "a grasp dataset, hold out a share of the instances, evaluate on both splits and write a "
         "report. Without --dataset/--csv the robot first learns its grasps and records the "
         "dataset (level 1).",
     )
@@ -72,20 +72,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def default_run() -> str:
-    """The repository's shipped run directory (runs/default)."""
-    import os
-
-    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    return os.path.join(here, "runs", "default")
-
-
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from ..bags.dataset import adopt_policy, source_from_bags
     from ..models.io import ModelFileError
+    from ..paths import shipped_run_dir
     from ..pipeline import profiles
-    from ..pipeline.sources import SourceError, adopt_policy, load_source
+    from ..pipeline.sources import SourceError, load_source
     from ..pipeline.train import TrainError, command_line, prepare_out, train_run
 
     if args.encoding is not None and not args.bags:
@@ -103,24 +97,19 @@ def run(args: argparse.Namespace) -> int:
     try:
         level1 = args.dataset is None and args.csv is None and not args.bags
         if level1:  # level 1 writes into the run directory first
-            from ..pipeline.level1 import Level1Unavailable, require
-
-            try:
-                require()
-            except Level1Unavailable as exc:
-                raise CliError(str(exc)) from None
             prepare_out(out, args.force)
-        dataset, source = load_source(
-            args.dataset,
-            args.csv,
-            out=out,
-            params=params,
-            seed=args.seed,
-            progress=not args.quiet,
-            log=log,
-            bags=args.bags,
-            encoding_run=args.encoding or default_run(),
-        )
+        if args.bags:
+            dataset, source = source_from_bags(args.bags, args.encoding or shipped_run_dir())
+        else:
+            dataset, source = load_source(
+                args.dataset,
+                args.csv,
+                out=out,
+                params=params,
+                seed=args.seed,
+                progress=not args.quiet,
+                log=log,
+            )
         rd = train_run(
             dataset,
             out,
@@ -146,7 +135,8 @@ def run(args: argparse.Namespace) -> int:
     b = m["bal"]
     print(
         f"{rd.path}: BAL phase 1 patSucc F {b['phase1']['F']['pat_succ']['mean']:.3f} "
-        f"B {b['phase1']['B']['pat_succ']['mean']:.3f}, phase 2 B {b['phase2']['B']['pat_succ']['mean']:.3f}"
+        f"B {b['phase1']['B']['pat_succ']['mean']:.3f}, phase 2 B "
+        f"{b['phase2']['B']['pat_succ']['mean']:.3f}"
         + (f"; held-out recognition from mirror activity {rec:.3f}" if rec is not None else "")
     )
     return 0

@@ -408,7 +408,8 @@ def run_demo(opt: DemoOptions, say: Callable[[str], None] = print) -> DemoOutcom
                         "\nthe robot grasps by itself (F5 from its own movement, STSp from its "
                         "own view):"
                         if g.actor == 0
-                        else "\nthe demonstrator grasps; the robot only watches (held-out instances):"
+                        else "\nthe demonstrator grasps; the robot only watches (held-out "
+                        "instances):"
                     )
                 row, failure = one_grasp(client, live, g, opt.timeout, say)
                 if row is not None:

@@ -43,7 +43,8 @@ def check_patterns(X, Y, n_x: int, n_y: int) -> tuple[np.ndarray, np.ndarray]:
         out.append(arr)
     if out[0].shape[0] != out[1].shape[0]:
         raise ValueError(
-            f"X, Y: expected the same number of patterns, got {out[0].shape[0]} and {out[1].shape[0]}"
+            f"X, Y: expected the same number of patterns, got {out[0].shape[0]} and "
+            f"{out[1].shape[0]}"
         )
     return out[0], out[1]
 
@@ -87,7 +88,8 @@ def train_loop(
     the model's life and after the last epoch of the call).
 
     Every net gets its own order each epoch: a fresh permutation of the P patterns drawn
-    from ``model.rng`` (or 0..P-1 if not shuffle), epoch by epoch, net by net. ``success``: the columns of the stats
+    from ``model.rng`` (or 0..P-1 if not shuffle), epoch by epoch, net by net. ``success``: the
+    columns of the stats
     that must all be 1 for a net to count as converged."""
     epochs = positive_int("epochs", epochs)
     if isinstance(measure, (bool, np.bool_)):

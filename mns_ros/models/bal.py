@@ -196,7 +196,8 @@ class BAL:
         With ``stop_at_success`` a net stops training at its first success (the thesis's
         stopping criterion in the encoder task). ``callback(epoch, measures)`` is called
         after every epoch with the weights of that epoch (e.g. to evaluate held-out
-        pairs), measures a dict of (n_nets,) arrays (NaN where not measured). ``threads``: numba threads
+        pairs), measures a dict of (n_nets,) arrays (NaN where not measured). ``threads``: numba
+        threads
         (nets are spread over them). ``shuffle=False`` presents the pairs in their given
         order every epoch (a named variant; the thesis draws a fresh random order).
         Calling again continues training (e.g. phase 2 on a new pair set)."""

@@ -119,7 +119,8 @@ class GeneRec:
         return outputs, stats
 
     def forward(self, x) -> np.ndarray:
-        """Settled minus-phase output o^- of every net: x (n_x,) or (P, n_x) -> (n_nets, [P,] n_y)."""
+        """Settled minus-phase output o^- of every net: x (n_x,) or (P, n_x) -> (n_nets, [P,]
+        n_y)."""
         arr = np.asarray(x, dtype=np.float64)
         if arr.ndim not in (1, 2) or arr.shape[-1] != self.n_x:
             raise ValueError(f"x: expected shape ({self.n_x},) or (P, {self.n_x}), got {arr.shape}")

@@ -51,7 +51,8 @@ def code_from_indices(indices, n_units: int, dtype=np.uint8) -> np.ndarray:
     idx = np.asarray(indices)
     if idx.ndim != 1 or (idx.size and not np.issubdtype(idx.dtype, np.integer)):
         raise ValueError(
-            f"indices: expected a 1-D array of unit indices, got shape {idx.shape} dtype {idx.dtype}"
+            f"indices: expected a 1-D array of unit indices, got shape {idx.shape} dtype "
+            f"{idx.dtype}"
         )
     if idx.size and (idx.min() < 0 or idx.max() >= n_units):
         raise ValueError(f"indices: unit indices must be in 0..{n_units - 1}")

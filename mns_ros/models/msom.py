@@ -239,7 +239,7 @@ class MSOM:
         bar = _progress(epochs, f"MSOM {self.rows}x{self.cols}", progress)
         s = 0
         try:
-            for e in range(epochs):
+            for _e in range(epochs):
                 order = gen.permutation(len(starts)) if shuffle else np.arange(len(starts))
                 s = K.train_epoch(
                     self.w,

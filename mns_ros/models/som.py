@@ -241,7 +241,8 @@ class STSa:
                 self.epochs_trained += 1
                 if not np.isfinite(self.w_lat).all():
                     raise FloatingPointError(
-                        f"STSa lateral weights overflowed in epoch {self.epochs_trained}: eq. 5.3 as "
+                        f"STSa lateral weights overflowed in epoch {self.epochs_trained}: eq. 5.3 "
+                        "as "
                         f"written only increases them (normalize='none'); use normalize='sum'"
                     )
                 entry = {"epoch": self.epochs_trained, "sigma": self._sigma}

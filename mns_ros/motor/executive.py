@@ -30,7 +30,8 @@ the hand's pre-shape while reaching, and the phase switching below.
 The sequence (one step = one control step of the simulator, 80 ms):
 REACH (target pre-grasp, hand opening into the pre-shape) -> APPROACH (target grasp)
 -> GRASP (arm still, grasp network closes the hand) -> LIFT (a target rising 2 cm per
-step to 8 cm above the grasp, hand held) -> done. A phase ends when its target is reached within tolerance or after its step
+step to 8 cm above the grasp, hand held) -> done. A phase ends when its target is reached within
+tolerance or after its step
 budget; sequences are 21-40 steps (the power grasp 32-34: its approach ends on its budget).
 """
 

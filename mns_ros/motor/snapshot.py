@@ -52,7 +52,8 @@ def snapshot(
         sim.close()
     img = Image.fromarray(np.concatenate(views, axis=1))
     draw = ImageDraw.Draw(img)
-    label = f"{grasp} grasp, {who}: {'held' if rec.lifted >= 0.05 else 'not held'} ({rec.lifted * 100:.1f} cm up)"
+    held = "held" if rec.lifted >= 0.05 else "not held"
+    label = f"{grasp} grasp, {who}: {held} ({rec.lifted * 100:.1f} cm up)"
     draw.text((8, 6), "right eye", fill=(255, 255, 255))
     draw.text((width + 8, 6), "overview", fill=(255, 255, 255))
     draw.text((8, height - 16), label, fill=(255, 255, 255))

@@ -237,7 +237,7 @@ class CaclaMotorNode(MnsNode):
         self.future = None
         try:
             result = future.result()
-        except Exception as exc:  # noqa: BLE001 - the service call itself failed
+        except Exception as exc:  # the service call itself failed
             self._do(job, job.place_failed(f"{self.p.place_object_service} failed: {exc}"))
             return
         if result is None or not result.success:

@@ -1,2 +1,22 @@
-"""Offline work without ROS: training levels 2-4 (train), evaluation, reports, the thesis's
-experiments, and the inference path the live nodes share with the offline pipeline."""
+"""Offline work: dataset generation (level 1), training levels 2-4 into run directories,
+evaluation, reports, the thesis's BAL experiments, and the inference objects (Mind) the
+live nodes share."""
+
+from .._lazy import exports
+
+_NAMES = {
+    "RunDir": ".rundir",
+    "RunDirError": ".rundir",
+    "Mind": ".inference",
+    "AreaCoder": ".inference",
+    "Encoding": ".inference",
+    "Readout": ".inference",
+    "train_run": ".train",
+    "TrainError": ".train",
+    "evaluate_run": ".evaluate",
+    "write_report": ".report",
+    "plumbing_run": ".plumbing",
+    "run_experiment": ".experiments",
+}
+__all__ = sorted(_NAMES)
+__getattr__, __dir__ = exports(__name__, _NAMES)

@@ -291,7 +291,8 @@ def evaluate_mind(
         out["mirror"][name] = mirror_measures(c, rows)
         out["stsa"][name] = stsa_measures(c, rows)
     out["mirror"]["binarisation"] = (
-        f"k-WTA of x^B, k = {mind.f5.k} (pat_succ/bit_succ: x^B against the motor code by the correct half of [0, 1])"
+        f"k-WTA of x^B, k = {mind.f5.k} (pat_succ/bit_succ: x^B against the motor code by the "
+        "correct half of [0, 1])"
     )
     out["mirror"]["readout"] = (
         "grasp type of the training motor code sharing the most active units with the mirror code"

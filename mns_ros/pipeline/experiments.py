@@ -387,7 +387,8 @@ def plot_sweep(sweep: dict[str, Any], path: str | os.PathLike) -> None:
         ax.legend()
     first = next(iter(sweep["runs"].values()))[0]
     fig.suptitle(
-        f"{sweep['task']} {first['shape']}: {first['nets']} nets, {first['epochs']} epochs, seed {first['seed']}"
+        f"{sweep['task']} {first['shape']}: {first['nets']} nets, {first['epochs']} epochs, seed "
+        f"{first['seed']}"
     )
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -252,7 +252,8 @@ class Readout:
                 "stsa_perspective_hits": self.stsa_perspective_hits,
             },
             {
-                "rule_mirror": "argmax over grasp types of the largest overlap with a training motor code",
+                "rule_mirror": "argmax over grasp types of the largest overlap with a training "
+                "motor code",
                 "rule_stsa": "argmax of the summed grasp histograms of the active STSa units",
             },
         )
@@ -302,7 +303,7 @@ class Mind:
         pf: BAL,
         stsa: STSa,
         k_stsa: int,
-        readout: Readout,
+        readout: Readout | None,
         encoding: Encoding,
         stsa_motor: str = "mirror",
         stsa_motor_weight: float = 1.0,
@@ -321,14 +322,11 @@ class Mind:
             )
         if not 1 <= int(k_stsa) <= stsa.n_units:
             raise ValueError(f"k_stsa: expected 1..{stsa.n_units}, got {k_stsa!r}")
-        if (
-            readout.motor_codes.shape[1] != f5.n_units
-            or len(readout.stsa_grasp_hits) != stsa.n_units
-        ):
-            raise ValueError("readout: does not match the F5 and STSa maps")
         self.f5, self.stsp, self.pf, self.stsa_map = f5, stsp, pf, stsa
         self.k_stsa = int(k_stsa)
-        self.readout = readout
+        self.readout: Readout | None = None
+        if readout is not None:
+            self.set_readout(readout)
         self.encoding = encoding
         self.stsa_motor = stsa_motor
         if not np.isfinite(stsa_motor_weight) or stsa_motor_weight <= 0:
@@ -336,6 +334,16 @@ class Mind:
                 f"stsa_motor_weight: expected a positive number, got {stsa_motor_weight!r}"
             )
         self.stsa_motor_weight = float(stsa_motor_weight)
+
+    def set_readout(self, readout: Readout) -> None:
+        """The read-out (training needs the trained STSa map to make it: see
+        pipeline.train.level4); ValueError if it does not fit the maps."""
+        if (
+            readout.motor_codes.shape[1] != self.f5.n_units
+            or len(readout.stsa_grasp_hits) != self.stsa_map.n_units
+        ):
+            raise ValueError("readout: does not match the F5 and STSa maps")
+        self.readout = readout
 
     @property
     def stsa_uses_motor(self) -> bool:

@@ -5,15 +5,12 @@ This calls the body's own motor training and dataset generation - the same code 
 
     mns_ros.motor.train.train(Profile(reach_episodes, grasp_episodes, seed), DIR)
     mns_ros.motor.train.load_policy(DIR)
-    mns_ros.data.generate.generate(policy, instances, seed)
+    mns_ros.pipeline.generate.generate(policy, instances, seed)
 
 Everything goes into RUN_DIR/level1/: the motor model (motor/) and the dataset
 (dataset.npz), so a run trained from scratch keeps what it was trained on. Parameters:
 ``level1.instances`` (grasps per type), ``level1.reach_episodes`` and
 ``level1.grasp_episodes`` (0: the body's defaults).
-
-Where the body is not installed, :class:`Level1Unavailable` says so, and ``mns train``
-asks for --dataset or --csv instead.
 """
 
 from __future__ import annotations
@@ -23,39 +20,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from tqdm import tqdm
+
 from ..body import GRASPS
 from ..data.dataset import GraspDataset
+from ..files import file_sha256
+from ..motor import train as motor_train
+from .generate import generate
 
 LEVEL1_DIR = "level1"
-
-
-class Level1Unavailable(RuntimeError):
-    """Level 1 (motor training, dataset generation) is not part of this build."""
-
-
-def _body():
-    try:
-        from ..motor import train as motor_train
-        from . import generate as data_generate
-    except ImportError:
-        raise Level1Unavailable(
-            "level 1 (motor training, then dataset generation) needs the body's mns_ros.motor and "
-            "mns_ros.data.generate, which this build lacks; pass --dataset FILE or --csv DIR"
-        ) from None
-    return motor_train, data_generate
-
-
-def available() -> bool:
-    try:
-        _body()
-    except Level1Unavailable:
-        return False
-    return True
-
-
-def require() -> None:
-    """Level1Unavailable (with what to do instead) unless the body is installed."""
-    _body()
 
 
 def generate_dataset(
@@ -63,11 +36,6 @@ def generate_dataset(
 ) -> tuple[GraspDataset, dict[str, Any]]:
     """Train the motor module and generate a grasp dataset into out/level1; returns
     (dataset, source description for run.json)."""
-    motor_train, data_generate = _body()
-    from tqdm import tqdm
-
-    from .train import file_sha256
-
     base = Path(out) / LEVEL1_DIR
     motor_dir = base / "motor"
     defaults = motor_train.Profile()
@@ -87,7 +55,7 @@ def generate_dataset(
     with tqdm(
         total=n * len(GRASPS), desc="grasps", unit="grasp", disable=not progress, leave=False
     ) as bar:
-        ds = data_generate.generate(
+        ds = generate(
             policy,
             n,
             int(seed),

@@ -10,6 +10,11 @@ from __future__ import annotations
 
 import os
 
+from ..motor.executive import ExecutivePolicy, new_networks
+from . import profiles
+from .generate import generate
+from .train import train_run
+
 TINY = (
     "f5.epochs=30",
     "stsp.epochs=30",
@@ -30,10 +35,6 @@ TINY = (
 
 def plumbing_run(out: str | os.PathLike, seed: int = 0, instances: int = 2):
     """Make the run in ``out`` (replaced if present); returns its RunDir."""
-    from ..motor.executive import ExecutivePolicy, new_networks
-    from . import profiles
-    from .generate import generate
-    from .train import train_run
 
     policy = ExecutivePolicy(*new_networks(seed))
     ds = generate(policy, instances=instances, seed=seed)

@@ -254,7 +254,8 @@ def write_report(rd: RunDir, metrics: dict | None = None) -> list[Path]:
         ax.legend(fontsize=7)
     n = metrics.get("bal", {}).get("nets", "?")
     fig.suptitle(
-        f"BAL on the robot codes, phase 1 | phase 2 (mean and std over {n} nets, train set; cf. Fig. 5.19)",
+        f"BAL on the robot codes, phase 1 | phase 2 (mean and std over {n} nets, train set; cf. "
+        "Fig. 5.19)",
         fontsize=9,
     )
     save(fig, "fig5_19_bal_curves.png")
@@ -313,7 +314,8 @@ def write_report(rd: RunDir, metrics: dict | None = None) -> list[Path]:
         axes[1], hg, sm.rows, sm.cols, GRASPS, GRASP_COLORS, "(b) STSa winners by grasp type"
     )
     fig.suptitle(
-        f"STSa {sm.rows}x{sm.cols}, F5 input: {metrics['stsa'].get('motor_input')} (train views; cf. Fig. 5.21)",
+        f"STSa {sm.rows}x{sm.cols}, F5 input: {metrics['stsa'].get('motor_input')} (train views; "
+        "cf. Fig. 5.21)",
         fontsize=9,
     )
     save(fig, "fig5_21_stsa.png")
@@ -372,8 +374,10 @@ def summary_markdown(rd: RunDir, m: dict) -> str:
         f"# Run summary: {rd.path.name}",
         "",
         f"- command: `{man.get('command')}`",
-        f"- profile `{man.get('profile')}`, seed {man.get('seed')}, mns_ros {man.get('mns_ros_version')}",
-        f"- dataset: {ds.get('kind', '?')} `{ds.get('path', '')}` (source: {ds.get('source_kind', '?')}, "
+        f"- profile `{man.get('profile')}`, seed {man.get('seed')}, mns_ros "
+        f"{man.get('mns_ros_version')}",
+        f"- dataset: {ds.get('kind', '?')} `{ds.get('path', '')}` (source: "
+        f"{ds.get('source_kind', '?')}, "
         f"sha256 {str(ds.get('sha256', ''))[:12]}...), {ds.get('instances')} instances; "
         f"{m['run'].get('train')} train, {m['run'].get('heldout')} held out",
         "",
@@ -394,7 +398,8 @@ def summary_markdown(rd: RunDir, m: dict) -> str:
             "peak": "k-WTA of min over steps of d (peak, ours)",
         }.get(e.get("response"), "?")
         lines.append(
-            f"| {area} | {e.get('rows', '?')}x{e.get('cols', '?')}, k = {e.get('k', '?')}, {rule} | "
+            f"| {area} | {e.get('rows', '?')}x{e.get('cols', '?')}, k = {e.get('k', '?')}, {rule} "
+            "| "
             + " | ".join(f"{_f(e[k])} ({_f(h.get(k))})" for k in ("wd", "entropy", "qe", "te"))
             + " |"
         )
@@ -411,10 +416,12 @@ def summary_markdown(rd: RunDir, m: dict) -> str:
         "| codes | ours, train | ours, held out | ours, all | thesis |",
         "|---|---|---|---|---|",
         f"| motor (F5) | {_f(c['unique_motor_fraction'])} of {c['motor_codes']} | "
-        f"{_f(c.get('heldout', {}).get('unique_motor_fraction'))} | {_f(c.get('all', {}).get('unique_motor_fraction'))} | "
+        f"{_f(c.get('heldout', {}).get('unique_motor_fraction'))} | "
+        f"{_f(c.get('all', {}).get('unique_motor_fraction'))} | "
         f"{THESIS_CODES['motor']} |",
         f"| visual (STSp) | {_f(c['unique_visual_fraction'])} of {c['visual_codes']} | "
-        f"{_f(c.get('heldout', {}).get('unique_visual_fraction'))} | {_f(c.get('all', {}).get('unique_visual_fraction'))} | "
+        f"{_f(c.get('heldout', {}).get('unique_visual_fraction'))} | "
+        f"{_f(c.get('all', {}).get('unique_visual_fraction'))} | "
         f"{THESIS_CODES['visual']} |",
         "",
     ]
@@ -427,7 +434,8 @@ def summary_markdown(rd: RunDir, m: dict) -> str:
         else f"BAL pairs from all {m['run'].get('train')} train instances"
     )
     lines += [
-        f"## Level 3: BAL beside Table 5.3 ({b.get('nets')} nets, lambda {b.get('lam')}, n_H {b.get('n_h')}; "
+        f"## Level 3: BAL beside Table 5.3 ({b.get('nets')} nets, lambda {b.get('lam')}, n_H "
+        f"{b.get('n_h')}; "
         f"epochs {b['phase1'].get('epochs')} + {b['phase2'].get('epochs')}; train set)",
         "",
         pruned + ".",
@@ -497,7 +505,8 @@ def summary_markdown(rd: RunDir, m: dict) -> str:
         "",
         f"## Level 4: STSa (F5 input: {s.get('motor_input')})",
         "",
-        "| split | grasp from STSa code | perspective from STSa code (chance 0.25) | all 4 views share a winner | "
+        "| split | grasp from STSa code | perspective from STSa code (chance 0.25) | all 4 views "
+        "share a winner | "
         "overlap, same grasp other view | overlap, other grasp | same STSp overlaps |",
         "|---|---|---|---|---|---|---|",
     ]
@@ -507,8 +516,10 @@ def summary_markdown(rd: RunDir, m: dict) -> str:
             continue
         lines.append(
             f"| {split} | {_f(e['grasp_accuracy'])} | {_f(e['perspective_accuracy'])} | "
-            f"{_f(e['winner_all_views_same'])} | {_f(e['overlap']['same_grasp_other_perspective'])} | "
-            f"{_f(e['overlap']['other_grasp'])} | {_f(e['overlap_stsp']['same_grasp_other_perspective'])} / "
+            f"{_f(e['winner_all_views_same'])} | "
+            f"{_f(e['overlap']['same_grasp_other_perspective'])} | "
+            f"{_f(e['overlap']['other_grasp'])} | "
+            f"{_f(e['overlap_stsp']['same_grasp_other_perspective'])} / "
             f"{_f(e['overlap_stsp']['other_grasp'])} |"
         )
     lines += [

@@ -20,22 +20,24 @@ seed reproduces a run exactly.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import os
 import platform
+import shlex
 import shutil
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from .. import __version__
 from ..body import GRASPS, PERSPECTIVES
 from ..data.dataset import GraspDataset
+from ..files import atomic_write_json, file_sha256
 from ..models.bal import BAL
 from ..models.io import save_npz
 from ..models.kwta import kwta_indices
@@ -45,6 +47,7 @@ from ..models.som import STSa
 from . import profiles
 from .evaluate import Codes, assoc_stats, evaluate_mind, stats
 from .inference import AreaCoder, Encoding, Mind, Readout, bits
+from .report import write_report
 from .rundir import CURVES_KIND, CURVES_VERSION, FILES, FORMAT_VERSION, RunDir
 
 SELECTION = (
@@ -56,14 +59,6 @@ SELECTION = (
 
 class TrainError(ValueError):
     """Training cannot start or go on with the given input (the message says why)."""
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def _seeds(seed: int) -> dict[str, int]:
@@ -93,12 +88,6 @@ def prepare_out(out: Path, force: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
 
 
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(f".tmp-{path.name}")
-    tmp.write_text(json.dumps(data, indent=1, sort_keys=False) + "\n")
-    os.replace(tmp, path)
-
-
 def _select_rows(ds: GraspDataset, successful_only: bool) -> np.ndarray:
     rows = np.flatnonzero(ds.success) if successful_only else np.arange(len(ds))
     for g, name in enumerate(GRASPS):
@@ -123,8 +112,6 @@ def train_bal_measured(bal: BAL, X, Y, epochs: int, every: int, progress: bool, 
     at = [bal.epochs_trained]
     bar = None
     if progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=epochs, desc=desc, unit="epoch", leave=False, dynamic_ncols=True)
     done = 0
     try:
@@ -216,6 +203,343 @@ def _mirror_over_nets(bal: BAL, codes: Codes, rows: np.ndarray, readout: Readout
     return out
 
 
+@dataclass
+class Level2:
+    """The trained maps and their codes of every instance (``motor`` (n, k), ``visual``
+    (n, 4, k)) and the same as bit vectors (``X`` (n, F5 units), ``Y`` (n, 4, STSp units))."""
+
+    f5: AreaCoder
+    stsp: AreaCoder
+    histories: dict[str, list]
+    motor: np.ndarray
+    visual: np.ndarray
+    X: np.ndarray
+    Y: np.ndarray
+
+    def pairs(self, rows: np.ndarray, views: tuple[int, ...] | None = None):
+        """BAL's (motor, visual) pairs of ``rows``: the self view only (``views`` None,
+        phase 1), else every one of ``views`` (indices into PERSPECTIVES) per instance."""
+        if views is None:
+            return self.X[rows], self.Y[rows, 0]
+        v = list(views)
+        return np.repeat(self.X[rows], len(v), axis=0), self.Y[rows][:, v].reshape(
+            -1, self.Y.shape[2]
+        )
+
+
+def level2(
+    ds: GraspDataset,
+    train: np.ndarray,
+    P: dict,
+    seeds: dict,
+    progress: bool,
+    say: Callable[[str], None],
+    durations: dict,
+) -> Level2:
+    """F5 MSOM on the train instances' motor sequences, STSp MSOM on their visual
+    sequences of all four perspectives (Table 5.1); k-WTA codes of every instance."""
+    maps, histories = {}, {}
+    views = range(len(PERSPECTIVES))
+    for area, key, data in (
+        ("F5", "f5", [ds.motor[i] for i in train]),
+        ("STSp", "stsp", [ds.visual[i][p] for i in train for p in views]),
+    ):
+        t0 = time.perf_counter()
+        say(
+            f"level 2: {area} MSOM {P[key + '.rows']}x{P[key + '.cols']} on {len(data)} "
+            f"sequences, {P[key + '.epochs']} epochs"
+        )
+        m = MSOM(
+            P[key + ".rows"],
+            P[key + ".cols"],
+            data[0].shape[1],
+            alpha=P[key + ".alpha"],
+            beta=P[key + ".beta"],
+            gamma=P[key + ".gamma"],
+            sigma_start=P[key + ".sigma_start"],
+            sigma_end=P[key + ".sigma_end"],
+            seed=seeds[key],
+        )
+        histories[area] = m.train(data, P[key + ".epochs"], progress=progress)
+        maps[area] = m
+        durations[f"msom_{key}"] = time.perf_counter() - t0
+    f5 = AreaCoder(maps["F5"], P["f5.k"], "F5", P["f5.response"])
+    stsp = AreaCoder(maps["STSp"], P["stsp.k"], "STSp", P["stsp.response"])
+    t0 = time.perf_counter()
+    motor = f5.encode_all(ds.motor)
+    visual = np.array([[stsp.encode(v[p]) for p in views] for v in ds.visual])
+    X = np.array([bits(c, f5.n_units) for c in motor])
+    Y = np.array([[bits(c, stsp.n_units) for c in inst] for inst in visual])
+    durations["codes"] = time.perf_counter() - t0
+    return Level2(f5, stsp, histories, motor, visual, X, Y)
+
+
+@dataclass
+class Level3:
+    """BAL: every net trained (``bal``), the live one (``pf``, index ``live``), the learning
+    curves of both phases, the evaluations, which train rows each phase used."""
+
+    bal: BAL
+    pf: BAL
+    live: int
+    h1: dict
+    h2: dict
+    ev: dict
+    phase1_match: dict
+    rec_train: np.ndarray
+    rows1: np.ndarray
+    rows2: np.ndarray
+    views2: tuple[int, ...]
+
+
+def level3(
+    codes: Level2,
+    ds: GraspDataset,
+    train: np.ndarray,
+    test: np.ndarray,
+    P: dict,
+    seeds: dict,
+    progress: bool,
+    say: Callable[[str], None],
+    durations: dict,
+    views2: tuple[int, ...] | None = None,
+) -> Level3:
+    """BAL, ``bal.nets`` nets at once (5.3.2): phase 1 on (motor code, self-view code)
+    pairs, then phase 2 continues on (motor code, view code) pairs of ``views2`` (default:
+    all four perspectives, 1:4). The live net is the best on the train set (SELECTION)."""
+    t0 = time.perf_counter()
+    views2 = tuple(range(len(PERSPECTIVES))) if views2 is None else tuple(views2)
+    f5, stsp = codes.f5, codes.stsp
+    bal = BAL(
+        f5.n_units,
+        P["bal.n_h"],
+        stsp.n_units,
+        n_nets=P["bal.nets"],
+        lam=P["bal.lam"],
+        seed=seeds["bal"],
+        init=P["bal.init"],
+    )
+    prune = P["bal.prune"]
+    rows1 = prune_pairs(codes.motor, codes.visual, train) if prune != "none" else train
+    rows2 = rows1 if prune == "thesis" else train
+    if prune != "none":
+        which = "1 and 2" if prune == "thesis" else "1"
+        say(
+            f"level 3: pruning as in thesis 5.3.1 keeps {len(rows1)} of {len(train)} train "
+            f"instances for phase {which}"
+        )
+    X1, Y1 = codes.pairs(rows1)
+    say(
+        f"level 3: BAL {bal.n_x}-{bal.n_h}-{bal.n_y} x{bal.n_nets} nets, phase 1 on {len(X1)} "
+        f"(motor, self-view) pairs, {P['bal.phase1_epochs']} epochs"
+    )
+    h1 = train_bal_measured(
+        bal, X1, Y1, P["bal.phase1_epochs"], P["bal.measure_every"], progress, "BAL phase 1"
+    )
+    ev = {"phase1": {"train": bal.evaluate(X1, Y1)}}
+    if len(test):
+        ev["phase1"]["heldout"] = bal.evaluate(*codes.pairs(test))
+    phase1_match = {"yF": bal.forward(X1)[1] > 0.5, "xB": bal.backward(Y1)[1] > 0.5}
+    X2, Y2 = codes.pairs(rows2, views2)
+    say(
+        f"level 3: BAL phase 2 on {len(X2)} (motor, view) pairs (1:{len(views2)}), "
+        f"{P['bal.phase2_epochs']} epochs"
+    )
+    h2 = train_bal_measured(
+        bal, X2, Y2, P["bal.phase2_epochs"], P["bal.measure_every"], progress, "BAL phase 2"
+    )
+    ev["phase2"] = {"train": bal.evaluate(X2, Y2), "self_view": bal.evaluate(X1, Y1)}
+    if len(test):
+        ev["phase2"]["heldout"] = bal.evaluate(*codes.pairs(test, views2))
+    e2 = ev["phase2"]["train"]
+    motor_readout = Readout(
+        codes.X[train].astype(np.uint8),
+        ds.grasp[train],
+        np.zeros((1, len(GRASPS))),
+        np.zeros((1, len(PERSPECTIVES))),
+    )
+    Ytrain = codes.Y[train][:, list(views2)].reshape(-1, stsp.n_units)
+    rec_train = recognition_per_net(
+        bal, Ytrain, np.repeat(ds.grasp[train], len(views2)), motor_readout, f5.k
+    )
+    order = np.lexsort(
+        (
+            e2["mse_F"],
+            -e2["bit_succ_F"],
+            -e2["pat_succ_F"],
+            e2["mse_B"],
+            -e2["bit_succ_B"],
+            -e2["pat_succ_B"],
+            -rec_train,
+        )
+    )
+    live = int(order[0])
+    pf = bal.select(live)
+    pf.meta = {
+        "selected_from": live,
+        "nets_trained": bal.n_nets,
+        "selection": SELECTION,
+        "k_x": f5.k,
+        "k_y": stsp.k,
+        "phase1_epochs": P["bal.phase1_epochs"],
+        "phase2_epochs": P["bal.phase2_epochs"],
+    }
+    durations["bal"] = time.perf_counter() - t0
+    say(
+        f"level 3: live net {live} (train: recognition {rec_train[live]:.3f}, phase-2 patSucc B "
+        f"{e2['pat_succ_B'][live]:.3f}, F {e2['pat_succ_F'][live]:.3f})"
+    )
+    return Level3(bal, pf, live, h1, h2, ev, phase1_match, rec_train, rows1, rows2, views2)
+
+
+def level4(
+    codes: Level2,
+    bal: Level3,
+    ds: GraspDataset,
+    train: np.ndarray,
+    P: dict,
+    seeds: dict,
+    encoding: Encoding,
+    progress: bool,
+    say: Callable[[str], None],
+    durations: dict,
+) -> tuple[Mind, list]:
+    """STSa on [STSp code, F5 code] of every train view: the F5 part is the live net's
+    mirror code of that view (``stsa.motor = mirror``, what the map receives when the robot
+    watches), the robot's own motor code (``motor``), or left out (``none``). Then the
+    read-out (training motor codes; STSa unit histograms). Returns the whole Mind and the
+    STSa map's training history."""
+    t0 = time.perf_counter()
+    f5, stsp = codes.f5, codes.stsp
+    motor_in = P["stsa.motor"]
+    dim = stsp.n_units + (f5.n_units if motor_in != "none" else 0)
+    stsa = STSa(
+        P["stsa.rows"],
+        P["stsa.cols"],
+        dim,
+        alpha=P["stsa.alpha"],
+        alpha_lat=P["stsa.alpha_lat"],
+        lam=P["stsa.lam"],
+        sigma_start=P["stsa.sigma_start"],
+        sigma_end=P["stsa.sigma_end"],
+        a_b=P["stsa.a_b"],
+        normalize=P["stsa.normalize"],
+        seed=seeds["stsa"],
+    )
+    stsa.meta = {"k": P["stsa.k"], "motor": motor_in, "motor_weight": P["stsa.motor_weight"]}
+    # the read-out comes last: it counts what the trained STSa map does with each view
+    mind = Mind(
+        f5, stsp, bal.pf, stsa, P["stsa.k"], None, encoding, motor_in, P["stsa.motor_weight"]
+    )
+    views = range(len(PERSPECTIVES))
+    inputs = []
+    for i in train:
+        for p in views:
+            f5_part = mind.mirror(codes.visual[i, p])[1] if motor_in == "mirror" else codes.motor[i]
+            inputs.append(mind.stsa_input(codes.visual[i, p], f5_part))
+    say(
+        f"level 4: STSa {stsa.rows}x{stsa.cols} on {len(inputs)} views (F5 input: {motor_in}), "
+        f"{P['stsa.epochs']} epochs"
+    )
+    history = stsa.train(np.array(inputs), P["stsa.epochs"], progress=progress)
+    durations["stsa"] = time.perf_counter() - t0
+    g_hits = np.zeros((stsa.n_units, len(GRASPS)))
+    p_hits = np.zeros((stsa.n_units, len(PERSPECTIVES)))
+    for i in train:
+        for p in views:
+            _, code = mind.stsa(codes.visual[i, p], mind.mirror(codes.visual[i, p])[1])
+            g_hits[code, ds.grasp[i]] += 1
+            p_hits[code, p] += 1
+    mind.set_readout(Readout(codes.X[train].astype(np.uint8), ds.grasp[train], g_hits, p_hits))
+    return mind, history
+
+
+def write_models(
+    out: Path, mind: Mind, codes: Level2, bal: Level3, stsa_history: list, train: np.ndarray
+) -> None:
+    """One file per model, and the learning curves (curves.npz)."""
+    f5, stsp = codes.f5, codes.stsp
+    f5.msom.save(out / "f5_msom.npz", meta={"area": "F5", "k": f5.k, "response": f5.response})
+    stsp.msom.save(
+        out / "stsp_msom.npz", meta={"area": "STSp", "k": stsp.k, "response": stsp.response}
+    )
+    bal.pf.save(out / "pf_bal.npz")
+    mind.stsa_map.save(out / "stsa_som.npz")
+    mind.readout.save(out / "readout.npz")
+    curves: dict[str, np.ndarray] = {}
+    for ph, h in (("phase1", bal.h1), ("phase2", bal.h2)):
+        curves[f"{ph}_epoch"] = h["epoch"]
+        for k, v in _curve_stats(h).items():
+            curves[f"{ph}_{k}"] = v
+        for n in MEASURES:
+            curves[f"{ph}_live_{n}"] = h[n][:, bal.live]
+    histories = {**codes.histories, "STSa": stsa_history}
+    for area, hist in histories.items():
+        for key in ("wd", "entropy", "qe", "te", "sigma"):
+            curves[f"{area}_{key}"] = np.array([e[key] for e in hist])
+    curves["phase1_match_yF"] = bal.phase1_match["yF"][bal.live].astype(np.uint8)
+    curves["phase1_match_xB"] = bal.phase1_match["xB"][bal.live].astype(np.uint8)
+    save_npz(
+        out / "curves.npz",
+        CURVES_KIND,
+        CURVES_VERSION,
+        curves,
+        {"live_net": bal.live, "train_rows": train.tolist(), "bal_rows": bal.rows1.tolist()},
+    )
+
+
+def run_metrics(
+    mind: Mind,
+    ds: GraspDataset,
+    train: np.ndarray,
+    test: np.ndarray,
+    bal: Level3,
+    P: dict,
+    profile: str,
+    seed: int,
+) -> dict:
+    """metrics.json: every measure of the run (pipeline.evaluate), with the statistics over
+    all trained BAL nets, which the run's files cannot give again."""
+    codes = Codes(mind, ds)
+    run = {
+        "profile": profile,
+        "seed": int(seed),
+        "dataset_source": ds.meta.get("source", "unknown"),
+        "instances": int(len(ds)),
+        "train": int(len(train)),
+        "heldout": int(len(test)),
+    }
+    metrics = {"run": run}
+    metrics.update(evaluate_mind(mind, ds, train, test, codes))
+    stats_ = {
+        "nets": bal.bal.n_nets,
+        "live_net": bal.live,
+        "selection": SELECTION,
+        "lam": bal.bal.lam,
+        "n_h": bal.bal.n_h,
+        "prune": P["bal.prune"],
+        "phase2_views": [PERSPECTIVES[v] for v in bal.views2],
+        "train_instances": {"phase1": int(len(bal.rows1)), "phase2": int(len(bal.rows2))},
+    }
+    for ph in ("phase1", "phase2"):
+        entry = assoc_stats(bal.ev[ph]["train"])
+        entry["epochs"] = P[f"bal.{ph}_epochs"]
+        if "heldout" in bal.ev[ph]:
+            entry["heldout"] = assoc_stats(bal.ev[ph]["heldout"])
+        stats_[ph] = entry
+    stats_["phase1"]["converged"] = _converged(bal.h1)
+    stats_["phase2"]["self_view"] = assoc_stats(bal.ev["phase2"]["self_view"])
+    stats_["train_recognition_per_net"] = [float(r) for r in bal.rec_train]
+    stats_["live"] = metrics["bal"]["live"]
+    metrics["bal"] = stats_
+    metrics["mirror"]["nets"] = {
+        name: _mirror_over_nets(bal.bal, codes, rows, mind.readout, mind.f5.k)
+        for name, rows in (("train", train), ("heldout", test))
+        if len(rows)
+    }
+    return metrics
+
+
 def train_run(
     dataset: GraspDataset,
     out: str | os.PathLike,
@@ -248,12 +572,45 @@ def train_run(
 
     rows = _select_rows(dataset, P["split.successful_only"])
     ds = dataset.subset(rows)
-    ds.meta = dict(
-        ds.meta, used_rows_of_source=int(len(rows)), source_rows=int(len(dataset))
-    )  # placements follow the rows
+    ds.meta = dict(ds.meta, used_rows_of_source=int(len(rows)), source_rows=int(len(dataset)))
     train, test = ds.split(P["split.test_fraction"], seeds["split"])
     encoding = Encoding.from_dataset(ds)
-    manifest = {
+    manifest = _manifest(P, profile, seed, command, source, seeds, train, test)
+    atomic_write_json(out / "run.json", manifest)
+    ds.save(out / "dataset.npz")
+    manifest["dataset"].update(
+        run_copy_sha256=file_sha256(out / "dataset.npz"),
+        instances=int(len(ds)),
+        dropped_unsuccessful=int(len(dataset) - len(ds)),
+        source_kind=ds.meta.get("source", "unknown"),
+    )
+    atomic_write_json(out / "encoding.json", encoding.to_json())
+    counts = ", ".join(f"{(ds.grasp == g).sum()} {n}" for g, n in enumerate(GRASPS))
+    say(f"dataset: {len(ds)} instances ({counts}); {len(train)} train, {len(test)} held out")
+
+    codes = level2(ds, train, P, seeds, progress, say, durations)
+    bal = level3(codes, ds, train, test, P, seeds, progress, say, durations)
+    mind, stsa_history = level4(codes, bal, ds, train, P, seeds, encoding, progress, say, durations)
+    write_models(out, mind, codes, bal, stsa_history, train)
+    t0 = time.perf_counter()
+    say("evaluating on the train and held-out instances")
+    atomic_write_json(
+        out / "metrics.json", run_metrics(mind, ds, train, test, bal, P, profile, seed)
+    )
+    durations["evaluate"] = time.perf_counter() - t0
+    durations["total_levels_2_4"] = time.perf_counter() - t_start
+    files = {n: file_sha256(out / n) for n in FILES if n != "run.json" and (out / n).exists()}
+    manifest.update(status="complete", live_bal_net=bal.live, durations_s=durations, files=files)
+    atomic_write_json(out / "run.json", manifest)
+    rd = RunDir(out)
+    if report:
+        say("writing the report")
+        write_report(rd)
+    return rd
+
+
+def _manifest(P, profile, seed, command, source, seeds, train, test) -> dict:
+    return {
         "format_version": FORMAT_VERSION,
         "mns_ros_version": __version__,
         "status": "training",
@@ -272,299 +629,9 @@ def train_run(
         "python": platform.python_version(),
         "numpy": np.__version__,
     }
-    _write_json(out / "run.json", manifest)
-    ds.save(out / "dataset.npz")
-    manifest["dataset"]["run_copy_sha256"] = file_sha256(out / "dataset.npz")
-    manifest["dataset"].update(
-        {
-            "instances": int(len(ds)),
-            "dropped_unsuccessful": int(len(dataset) - len(ds)),
-            "source_kind": ds.meta.get("source", "unknown"),
-        }
-    )
-    _write_json(out / "encoding.json", encoding.to_json())
-    say(
-        f"dataset: {len(ds)} instances ({', '.join(f'{(ds.grasp == g).sum()} {n}' for g, n in enumerate(GRASPS))}); "
-        f"{len(train)} train, {len(test)} held out"
-    )
-
-    # ---------------------------------------------------------------- level 2: MSOMs
-    maps = {}
-    histories = {}
-    for area, key, data, dim in (
-        ("F5", "f5", [ds.motor[i] for i in train], ds.motor[0].shape[1]),
-        (
-            "STSp",
-            "stsp",
-            [ds.visual[i][p] for i in train for p in range(len(PERSPECTIVES))],
-            ds.visual[0].shape[2],
-        ),
-    ):
-        t0 = time.perf_counter()
-        say(
-            f"level 2: {area} MSOM {P[key + '.rows']}x{P[key + '.cols']} on {len(data)} sequences, "
-            f"{P[key + '.epochs']} epochs"
-        )
-        m = MSOM(
-            P[key + ".rows"],
-            P[key + ".cols"],
-            dim,
-            alpha=P[key + ".alpha"],
-            beta=P[key + ".beta"],
-            gamma=P[key + ".gamma"],
-            sigma_start=P[key + ".sigma_start"],
-            sigma_end=P[key + ".sigma_end"],
-            seed=seeds[key],
-        )
-        histories[area] = m.train(data, P[key + ".epochs"], progress=progress)
-        maps[area] = m
-        durations[f"msom_{key}"] = time.perf_counter() - t0
-    f5 = AreaCoder(maps["F5"], P["f5.k"], "F5", P["f5.response"])
-    stsp = AreaCoder(maps["STSp"], P["stsp.k"], "STSp", P["stsp.response"])
-
-    # ---------------------------------------------------------------- codes
-    t0 = time.perf_counter()
-    motor_codes = f5.encode_all(ds.motor)
-    visual_codes = np.array(
-        [[stsp.encode(v[p]) for p in range(len(PERSPECTIVES))] for v in ds.visual]
-    )
-    Xall = np.array([bits(c, f5.n_units) for c in motor_codes])
-    Yall = np.array([[bits(c, stsp.n_units) for c in inst] for inst in visual_codes])
-    durations["codes"] = time.perf_counter() - t0
-
-    def pairs(rs, phase):
-        if phase == 1:
-            return Xall[rs], Yall[rs, 0]
-        return np.repeat(Xall[rs], len(PERSPECTIVES), axis=0), Yall[rs].reshape(-1, stsp.n_units)
-
-    # ---------------------------------------------------------------- level 3: BAL
-    t0 = time.perf_counter()
-    bal = BAL(
-        f5.n_units,
-        P["bal.n_h"],
-        stsp.n_units,
-        n_nets=P["bal.nets"],
-        lam=P["bal.lam"],
-        seed=seeds["bal"],
-        init=P["bal.init"],
-    )
-    prune = P["bal.prune"]
-    bal_rows = prune_pairs(motor_codes, visual_codes, train) if prune != "none" else train
-    bal_rows2 = bal_rows if prune == "thesis" else train
-    if prune != "none":
-        say(
-            f"level 3: pruning as in thesis 5.3.1 keeps {len(bal_rows)} of {len(train)} train instances "
-            f"for phase {'1 and 2' if prune == 'thesis' else '1'}"
-        )
-    X1, Y1 = pairs(bal_rows, 1)
-    say(
-        f"level 3: BAL {bal.n_x}-{bal.n_h}-{bal.n_y} x{bal.n_nets} nets, phase 1 on {len(X1)} "
-        f"(motor, self-view) pairs, {P['bal.phase1_epochs']} epochs"
-    )
-    h1 = train_bal_measured(
-        bal, X1, Y1, P["bal.phase1_epochs"], P["bal.measure_every"], progress, "BAL phase 1"
-    )
-    ev = {"phase1": {"train": bal.evaluate(X1, Y1)}}
-    if len(test):
-        ev["phase1"]["heldout"] = bal.evaluate(*pairs(test, 1))
-    phase1_match = {"yF": bal.forward(X1)[1] > 0.5, "xB": bal.backward(Y1)[1] > 0.5}
-    X2, Y2 = pairs(bal_rows2, 2)
-    say(
-        f"level 3: BAL phase 2 on {len(X2)} (motor, view) pairs (1:{len(PERSPECTIVES)}), "
-        f"{P['bal.phase2_epochs']} epochs"
-    )
-    h2 = train_bal_measured(
-        bal, X2, Y2, P["bal.phase2_epochs"], P["bal.measure_every"], progress, "BAL phase 2"
-    )
-    ev["phase2"] = {"train": bal.evaluate(X2, Y2), "self_view": bal.evaluate(X1, Y1)}
-    if len(test):
-        ev["phase2"]["heldout"] = bal.evaluate(*pairs(test, 2))
-    e2 = ev["phase2"]["train"]
-    motor_readout = Readout(
-        Xall[train].astype(np.uint8),
-        ds.grasp[train],
-        np.zeros((1, len(GRASPS))),
-        np.zeros((1, len(PERSPECTIVES))),
-    )
-    rec_train = recognition_per_net(
-        bal,
-        Yall[train].reshape(-1, stsp.n_units),
-        np.repeat(ds.grasp[train], len(PERSPECTIVES)),
-        motor_readout,
-        f5.k,
-    )
-    order = np.lexsort(
-        (
-            e2["mse_F"],
-            -e2["bit_succ_F"],
-            -e2["pat_succ_F"],
-            e2["mse_B"],
-            -e2["bit_succ_B"],
-            -e2["pat_succ_B"],
-            -rec_train,
-        )
-    )
-    live = int(order[0])
-    pf = bal.select(live)
-    pf.meta = {
-        "selected_from": live,
-        "nets_trained": bal.n_nets,
-        "selection": SELECTION,
-        "k_x": f5.k,
-        "k_y": stsp.k,
-        "phase1_epochs": P["bal.phase1_epochs"],
-        "phase2_epochs": P["bal.phase2_epochs"],
-    }
-    durations["bal"] = time.perf_counter() - t0
-    say(
-        f"level 3: live net {live} (train: recognition {rec_train[live]:.3f}, phase-2 patSucc B "
-        f"{e2['pat_succ_B'][live]:.3f}, F {e2['pat_succ_F'][live]:.3f})"
-    )
-
-    # ---------------------------------------------------------------- level 4: STSa
-    t0 = time.perf_counter()
-    motor_in = P["stsa.motor"]
-    dim = stsp.n_units + (f5.n_units if motor_in != "none" else 0)
-    stsa = STSa(
-        P["stsa.rows"],
-        P["stsa.cols"],
-        dim,
-        alpha=P["stsa.alpha"],
-        alpha_lat=P["stsa.alpha_lat"],
-        lam=P["stsa.lam"],
-        sigma_start=P["stsa.sigma_start"],
-        sigma_end=P["stsa.sigma_end"],
-        a_b=P["stsa.a_b"],
-        normalize=P["stsa.normalize"],
-        seed=seeds["stsa"],
-    )
-    stsa.meta = {"k": P["stsa.k"], "motor": motor_in, "motor_weight": P["stsa.motor_weight"]}
-    dummy = Readout(
-        Xall[train].astype(np.uint8),
-        ds.grasp[train],
-        np.zeros((stsa.n_units, len(GRASPS))),
-        np.zeros((stsa.n_units, len(PERSPECTIVES))),
-    )
-    mind = Mind(f5, stsp, pf, stsa, P["stsa.k"], dummy, encoding, motor_in, P["stsa.motor_weight"])
-    inputs = []
-    for i in train:
-        for p in range(len(PERSPECTIVES)):
-            f5_part = mind.mirror(visual_codes[i, p])[1] if motor_in == "mirror" else motor_codes[i]
-            inputs.append(mind.stsa_input(visual_codes[i, p], f5_part))
-    say(
-        f"level 4: STSa {stsa.rows}x{stsa.cols} on {len(inputs)} views (F5 input: {motor_in}), "
-        f"{P['stsa.epochs']} epochs"
-    )
-    histories["STSa"] = stsa.train(np.array(inputs), P["stsa.epochs"], progress=progress)
-    durations["stsa"] = time.perf_counter() - t0
-
-    # ---------------------------------------------------------------- read-out
-    g_hits = np.zeros((stsa.n_units, len(GRASPS)))
-    p_hits = np.zeros((stsa.n_units, len(PERSPECTIVES)))
-    for i in train:
-        for p in range(len(PERSPECTIVES)):
-            _, code = mind.stsa(visual_codes[i, p], mind.mirror(visual_codes[i, p])[1])
-            g_hits[code, ds.grasp[i]] += 1
-            p_hits[code, p] += 1
-    readout = Readout(Xall[train].astype(np.uint8), ds.grasp[train], g_hits, p_hits)
-    mind.readout = readout
-
-    # ---------------------------------------------------------------- files
-    maps["F5"].save(out / "f5_msom.npz", meta={"area": "F5", "k": f5.k, "response": f5.response})
-    maps["STSp"].save(
-        out / "stsp_msom.npz", meta={"area": "STSp", "k": stsp.k, "response": stsp.response}
-    )
-    pf.save(out / "pf_bal.npz")
-    stsa.save(out / "stsa_som.npz")
-    readout.save(out / "readout.npz")
-    curves: dict[str, np.ndarray] = {}
-    for ph, h in (("phase1", h1), ("phase2", h2)):
-        curves[f"{ph}_epoch"] = h["epoch"]
-        for k, v in _curve_stats(h).items():
-            curves[f"{ph}_{k}"] = v
-        for n in MEASURES:
-            curves[f"{ph}_live_{n}"] = h[n][:, live]
-    for area, hist in histories.items():
-        for key in ("wd", "entropy", "qe", "te", "sigma"):
-            curves[f"{area}_{key}"] = np.array([e[key] for e in hist])
-    curves["phase1_match_yF"] = phase1_match["yF"][live].astype(np.uint8)
-    curves["phase1_match_xB"] = phase1_match["xB"][live].astype(np.uint8)
-    save_npz(
-        out / "curves.npz",
-        CURVES_KIND,
-        CURVES_VERSION,
-        curves,
-        {"live_net": live, "train_rows": train.tolist(), "bal_rows": bal_rows.tolist()},
-    )
-
-    # ---------------------------------------------------------------- metrics
-    t0 = time.perf_counter()
-    say("evaluating on the train and held-out instances")
-    codes = Codes(mind, ds)
-    metrics = {
-        "run": {
-            "profile": profile,
-            "seed": int(seed),
-            "dataset_source": ds.meta.get("source", "unknown"),
-            "instances": int(len(ds)),
-            "train": int(len(train)),
-            "heldout": int(len(test)),
-        }
-    }
-    metrics.update(evaluate_mind(mind, ds, train, test, codes))
-    bal_stats: dict[str, Any] = {
-        "nets": bal.n_nets,
-        "live_net": live,
-        "selection": SELECTION,
-        "lam": bal.lam,
-        "n_h": bal.n_h,
-        "prune": prune,
-        "train_instances": {"phase1": int(len(bal_rows)), "phase2": int(len(bal_rows2))},
-    }
-    for ph in ("phase1", "phase2"):
-        entry = assoc_stats(ev[ph]["train"])
-        entry["epochs"] = P[f"bal.{ph}_epochs"]
-        if "heldout" in ev[ph]:
-            entry["heldout"] = assoc_stats(ev[ph]["heldout"])
-        bal_stats[ph] = entry
-    bal_stats["phase1"]["converged"] = _converged(h1)
-    bal_stats["phase2"]["self_view"] = assoc_stats(ev["phase2"]["self_view"])
-    bal_stats["train_recognition_per_net"] = [float(r) for r in rec_train]
-    bal_stats["live"] = metrics["bal"]["live"]
-    metrics["bal"] = bal_stats
-    metrics["mirror"]["nets"] = {
-        name: _mirror_over_nets(bal, codes, rows_, readout, f5.k)
-        for name, rows_ in (("train", train), ("heldout", test))
-        if len(rows_)
-    }
-    durations["evaluate"] = time.perf_counter() - t0
-    _write_json(out / "metrics.json", metrics)
-
-    durations["total_levels_2_4"] = time.perf_counter() - t_start
-    manifest.update(
-        {
-            "status": "complete",
-            "live_bal_net": live,
-            "durations_s": durations,
-            "files": {
-                n: file_sha256(out / n)
-                for n in FILES
-                if n not in ("run.json",) and (out / n).exists()
-            },
-        }
-    )
-    _write_json(out / "run.json", manifest)
-    rd = RunDir(out)
-    if report:
-        from .report import write_report
-
-        say("writing the report")
-        write_report(rd)
-    return rd
 
 
 def command_line() -> str:
     """The command as typed (for run.json)."""
-    import shlex
 
     return " ".join(shlex.quote(a) for a in [os.path.basename(sys.argv[0])] + sys.argv[1:])

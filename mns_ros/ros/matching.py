@@ -32,7 +32,8 @@ def unmatched(diagnostics: dict[str, dict[str, str]], nodes, also_reading=()) ->
     """What is not yet matched among ``nodes``, both ways: each node's subscription to as
     many publishers as there are publishing nodes (at least one), and each node's
     publisher to as many subscriptions as there are subscribing nodes, plus one per time
-    its topic is listed in ``also_reading`` (the caller's subscriptions). Empty when every message published
+    its topic is listed in ``also_reading`` (the caller's subscriptions). Empty when every message
+    published
     from now on reaches every one of them. Items read 'stsp: no /diagnostics',
     'bal_pf: /stsp/code has 0 of 1 publishers', 'stsp: /stsp/code has 1 of 3 subscribers'."""
     have = {n: diagnostics[n] for n in nodes if n in diagnostics}

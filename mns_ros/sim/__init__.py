@@ -1,0 +1,14 @@
+"""The MuJoCo scene: the iCub arm from its DH tables, the simulator API (ArmSim), the
+right eye (PinholeCamera) and the grasp tasks."""
+
+from .._lazy import exports
+
+_NAMES = {
+    "ArmSim": ".arm",
+    "PinholeCamera": ".camera",
+    "rotate_about_workspace": ".camera",
+    "Placement": ".tasks",
+    "sample_placement": ".tasks",
+}
+__all__ = sorted(_NAMES)
+__getattr__, __dir__ = exports(__name__, _NAMES)

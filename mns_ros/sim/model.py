@@ -117,7 +117,7 @@ def _arm_xml(actor: Actor) -> str:
     radii = (0.0, 0.03, 0.028, 0.026, 0.024, 0.02, 0.02)
     out: list[str] = []
     close = 0
-    for k, (a, d, alpha, offset) in enumerate(kin.ARM_DH):
+    for k, (a, d, _alpha, offset) in enumerate(kin.ARM_DH):
         if k == 0:
             H = kin.ARM_BASE @ _rz(offset)
         else:
@@ -167,7 +167,7 @@ def _hand_xml(actor: Actor) -> str:
         links, drive = spec["links"], spec["drive"]
         r = FINGER_RADIUS[finger]
         close = 0
-        for k, (a, d, alpha, offset) in enumerate(links):
+        for k, (a, d, _alpha, offset) in enumerate(links):
             if k == 0:
                 H = spec["H0"] @ _rz(offset)
             else:
@@ -205,7 +205,7 @@ def _equalities(actor: Actor) -> str:
             if motor is not None:
                 groups.setdefault(motor, []).append((f"{p}{finger}_j{k}", factor))
     out = []
-    for motor, joints in groups.items():
+    for joints in groups.values():
         (j0, f0), rest = joints[0], joints[1:]
         for j, f in rest:
             out.append(
