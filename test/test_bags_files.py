@@ -201,6 +201,7 @@ def test_truncated_unfinished_mcap_stops_at_the_last_complete_chunk(tmp_path):
     assert open_bag(tmp_path / "bag").message_count == 60
 
 
+@pytest.mark.slow
 def test_recover_writes_a_finished_bag_that_anyreader_accepts(tmp_path, mns):
     from rosbags.highlevel import AnyReader
 
@@ -227,6 +228,7 @@ def _one_line_error(out, *fragments):
     return lines[0]
 
 
+@pytest.mark.slow
 def test_damaged_bags_give_one_clear_error_line(tmp_path, mns):
     good = write_bag(tmp_path / "good", episode_items(grasps=1, steps=2))
 
@@ -255,6 +257,7 @@ def test_damaged_bags_give_one_clear_error_line(tmp_path, mns):
     _one_line_error(mns("bag", "info", str(tmp_path / "empty")), "not a readable MCAP file")
 
 
+@pytest.mark.slow
 def test_truncated_finished_bag_is_salvaged_by_recover(tmp_path, mns):
     items = episode_items(grasps=2, steps=3)
     w = BagWriter(tmp_path / "bag").open()
@@ -274,6 +277,7 @@ def test_truncated_finished_bag_is_salvaged_by_recover(tmp_path, mns):
     assert bag.finished and bag.message_count == 20
 
 
+@pytest.mark.slow
 def test_unknown_message_type_is_a_clear_error(tmp_path, mns):
     w = BagWriter(tmp_path / "bag").open()
     w.add_topic("/odd", "foo_msgs/msg/Bar", msgdef="int32 x\n", digest="RIHS01_" + "ab" * 32)
@@ -303,6 +307,7 @@ def test_other_definition_of_an_installed_type_is_refused(tmp_path):
 # --- grasps and sequences --------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_bag_info_lists_the_grasps(tmp_path, mns):
     write_bag(tmp_path / "bag", episode_items(grasps=3, steps=4))
     out = mns("bag", "info", str(tmp_path / "bag"), "--json")
@@ -386,6 +391,7 @@ def test_sequences_take_id_tagged_messages_by_id_and_others_by_time(tmp_path):
     ]
 
 
+@pytest.mark.slow
 def test_no_grasp_events_where_grasps_are_required(tmp_path, mns):
     from sensor_msgs.msg import JointState
 

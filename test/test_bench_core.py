@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-pytestmark = pytest.mark.unit
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
 
 KEYS = (
     "msom_16x16x40_steps_per_s",

@@ -92,6 +92,7 @@ def test_cli_import_error_is_one_line(tmp_path, mns):
     assert not os.path.exists(tmp_path / "x.npz")
 
 
+@pytest.mark.slow
 def test_cli_rejects_bad_counts_and_names(tmp_path, mns):
     res = mns("dataset", "generate", "--instances", "0", "--out", str(tmp_path / "d.npz"))
     assert res.returncode == 2 and "--instances: expected a positive integer, got '0'" in res.stderr
@@ -105,6 +106,7 @@ def test_cli_rejects_bad_counts_and_names(tmp_path, mns):
     )
 
 
+@pytest.mark.slow
 def test_cli_export_import_stats_round_trip(tmp_path, mns):
     ds = synthetic(6)
     ds.save(tmp_path / "d.npz")

@@ -80,6 +80,7 @@ def test_run_results_have_the_documented_keys():
         E.run_experiment("encoder", "generec", lr_hidden=0.1)
 
 
+@pytest.mark.slow
 def test_cli_experiment_prints_a_table_and_json_last(mns):
     res = mns(
         "experiment",
@@ -101,6 +102,7 @@ def test_cli_experiment_prints_a_table_and_json_last(mns):
     assert any(line.startswith("success_rate") and "0.650" in line for line in lines)
 
 
+@pytest.mark.slow
 def test_cli_sweep_writes_json_and_png(tmp_path, mns):
     res = mns(
         "experiment",
@@ -151,6 +153,7 @@ def test_cli_sweep_writes_json_and_png(tmp_path, mns):
         ),
     ],
 )
+@pytest.mark.slow
 def test_cli_bad_arguments_fail_in_one_line(mns, args, message):
     res = mns("experiment", *args)
     assert res.returncode == 2

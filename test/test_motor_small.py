@@ -12,7 +12,7 @@ from mns_ros.motor.train import Profile, evaluate, load_policy, train
 from mns_ros.sim import tasks
 from mns_ros.sim.arm import ArmSim
 
-pytestmark = pytest.mark.unit
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ from test_pipeline_run import TINY
 
 from mns_ros.data.synthetic import synthetic_dataset
 
-pytestmark = pytest.mark.unit
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
 
 SET = [a for item in TINY for a in ("--set", item)]
 

@@ -19,7 +19,7 @@ from mns_ros.pipeline.evaluate import Codes
 from mns_ros.pipeline.rundir import FILES, RunDir, RunDirError
 from mns_ros.pipeline.train import train_run
 
-pytestmark = pytest.mark.unit
+pytestmark = [pytest.mark.unit, pytest.mark.slow]
 
 TINY = [
     "f5.epochs=30",
