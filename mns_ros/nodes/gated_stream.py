@@ -48,7 +48,7 @@ class GatedStream:
     def event(self, msg: GraspEvent) -> None:
         if self.node.parse(check_event, msg) is None:
             return
-        if msg.phase == GraspEvent.PHASE_RESULT or not self.want(msg):
+        if msg.phase not in (GraspEvent.PHASE_START, GraspEvent.PHASE_END) or not self.want(msg):
             return
         t = stamp_ns(msg.header.stamp)
         try:

@@ -14,7 +14,12 @@ from sensor_msgs.msg import Image, JointState
 from ..body import GRASPS, PERSPECTIVES
 from .errors import BadMessage
 
-PHASES = (GraspEvent.PHASE_START, GraspEvent.PHASE_END, GraspEvent.PHASE_RESULT)
+PHASES = (
+    GraspEvent.PHASE_START,
+    GraspEvent.PHASE_END,
+    GraspEvent.PHASE_RESULT,
+    GraspEvent.PHASE_ABANDONED,
+)
 
 
 # --- grasp events ------------------------------------------------------------------------
@@ -22,7 +27,8 @@ def check_event(msg: GraspEvent) -> GraspEvent:
     """``msg``, or BadMessage naming the first field of a GraspEvent out of its range."""
     if msg.phase not in PHASES:
         raise BadMessage(
-            "bad_event", f"GraspEvent phase {msg.phase}, expected 0 (START), 1 (END) or 2 (RESULT)"
+            "bad_event",
+            f"GraspEvent phase {msg.phase}, expected 0 (START), 1 (END), 2 (RESULT) or 3 (ABANDONED)",
         )
     if msg.grasp >= len(GRASPS):
         raise BadMessage(

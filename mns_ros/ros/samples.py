@@ -36,6 +36,7 @@ def sample_message(type_name: str, seq: int = 7) -> Any:
             sequence_id=seq,
             step=4,
             final=True,
+            missing_steps=3,
         )
     if name == "Keypoints":
         return cls(
@@ -57,6 +58,7 @@ def sample_message(type_name: str, seq: int = 7) -> Any:
             sequence_id=seq,
             steps=21,
             success=True,
+            reason="sample reason",
         )
     if name == "Recognition":
         return cls(
@@ -68,6 +70,7 @@ def sample_message(type_name: str, seq: int = 7) -> Any:
             source=cls.SOURCE_MIRROR,
             grasp=cls.GRASP_SIDE,
             scores=[0.125, 0.75, 0.125],
+            missing_steps=1,
         )
     raise ValueError(f"no sample for type '{type_name}'")
 

@@ -15,3 +15,4 @@ uint16 perspective          # viewing angle of the observed sequence, degrees
 string source               # one of the SOURCE_* constants
 uint8 grasp                 # the recognised grasp type: argmax of scores
 float32[] scores            # one score per grasp type, indexed by GRASP_*; in [0, 1], sum 1
+uint32 missing_steps        # as the code it was read from: > 0 when inputs of it were lost

@@ -17,3 +17,5 @@ float32[] activations       # optional: per-unit activation (rows*cols values), 
 uint32 sequence_id          # the grasp sequence this code belongs to (from its GraspEvent)
 uint32 step                 # 0-based step within the sequence
 bool final                  # true for the sequence response: the code after the last step
+uint32 missing_steps        # final: how many of the sequence's END.steps inputs never came
+                            # (0: complete; > 0: made from fewer inputs - not the true code)
