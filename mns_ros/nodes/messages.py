@@ -28,7 +28,8 @@ def check_event(msg: GraspEvent) -> GraspEvent:
     if msg.phase not in PHASES:
         raise BadMessage(
             "bad_event",
-            f"GraspEvent phase {msg.phase}, expected 0 (START), 1 (END), 2 (RESULT) or 3 (ABANDONED)",
+            f"GraspEvent phase {msg.phase}, expected 0 (START), 1 (END), 2 (RESULT) or 3 "
+            "(ABANDONED)",
         )
     if msg.grasp >= len(GRASPS):
         raise BadMessage(
