@@ -30,6 +30,9 @@
   ros__parameters:
     run_dir: ""
     end_timeout: 3.0            # s to wait for a sequence's last keypoints after its END
+    sequence_timeout: 10.0      # s without input after which a sequence with no END is abandoned
+    max_steps: 400              # a sequence with more inputs is abandoned
+    future_tolerance: 10.0      # s a stamp may run ahead of the clock; later ones are dropped
 
 /f5:
   ros__parameters:
@@ -39,6 +42,9 @@
     activity_image: true        # f5/activity (mono8)
     image_scale: 8              # pixels per unit side
     end_timeout: 3.0
+    sequence_timeout: 10.0      # s without input after which a sequence with no END is abandoned
+    max_steps: 400              # a sequence with more inputs is abandoned
+    future_tolerance: 10.0      # s a stamp may run ahead of the clock; later ones are dropped
 
 /stsp:
   ros__parameters:
@@ -48,6 +54,9 @@
     activity_image: true        # stsp/activity
     image_scale: 8
     end_timeout: 3.0
+    sequence_timeout: 10.0      # s without input after which a sequence with no END is abandoned
+    max_steps: 400              # a sequence with more inputs is abandoned
+    future_tolerance: 10.0      # s a stamp may run ahead of the clock; later ones are dropped
 
 /bal_pf:
   ros__parameters:

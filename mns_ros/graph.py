@@ -43,6 +43,20 @@ CLOCK = "rosgraph_msgs/msg/Clock"
 DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
 
 
+# The largest serialized message a node takes of each type, checked before any work (an
+# oversized message is dropped in microseconds and counted): generous for the graph's own
+# messages (maps up to 64x64 units, robots with a hundred joints).
+MAX_BYTES = {
+    SPARSE_CODE: 65536,
+    KEYPOINTS: 4096,
+    GRASP_EVENT: 4096,
+    RECOGNITION: 1024,
+    JOINT_STATE: 65536,
+    POSE: 1024,
+    CLOCK: 256,
+}
+
+
 @dataclass(frozen=True)
 class Topic:
     """A topic of the graph: its name (relative unless it starts with '/'), type, QoS
@@ -53,6 +67,10 @@ class Topic:
     qos: str
     content: str
     record: bool = True  # kept by `mns demo --record` (the pictures are recomputable)
+
+    @property
+    def max_bytes(self) -> int | None:
+        return MAX_BYTES.get(self.type)
 
 
 TOPICS: dict[str, Topic] = {
@@ -157,12 +175,33 @@ def _activity(activations: str, image_topic: str) -> tuple[Param, ...]:
     )
 
 
-def _end_timeout(what: str) -> Param:
-    return Param(
-        "end_timeout",
-        3.0,
-        f"seconds to wait for a sequence's last {what} after its END",
-        range=(0.01, 60.0),
+def _sequences(what: str) -> tuple[Param, ...]:
+    """The limits of a node that cuts a stream into grasp sequences (nodes.gate)."""
+    return (
+        Param(
+            "end_timeout",
+            3.0,
+            f"seconds to wait for a sequence's last {what} after its END",
+            range=(0.01, 60.0),
+        ),
+        Param(
+            "sequence_timeout",
+            10.0,
+            f"seconds without {what} after which a sequence that has no END is abandoned",
+            range=(0.1, 3600.0),
+        ),
+        Param(
+            "max_steps",
+            400,
+            "a sequence with more inputs than this is abandoned",
+            range=(1, 100000),
+        ),
+        Param(
+            "future_tolerance",
+            10.0,
+            "seconds of simulation time a stamp may run ahead of the clock; later ones are dropped",
+            range=(0.0, 1e6),
+        ),
     )
 
 
@@ -175,7 +214,7 @@ _MSOM_PARAMS = (
     ),
     RUN_DIR,
     *_activity("the map's activity exp(-d)", "<area>/activity"),
-    _end_timeout("inputs"),
+    *_sequences("inputs"),
 )
 
 GRAPH: tuple[NodeSpec, ...] = (
@@ -279,15 +318,15 @@ GRAPH: tuple[NodeSpec, ...] = (
         "camera",
         "camera",
         "projects the acting arm onto the right eye; a self grasp in all four perspectives",
-        inputs=("arm/keypoints", "mns/grasp_event"),
+        inputs=("arm/keypoints", "mns/grasp_event", "clock"),
         outputs=("stsp/input",),
-        params=(RUN_DIR, _end_timeout("keypoints")),
+        params=(RUN_DIR, *_sequences("keypoints")),
     ),
     NodeSpec(
         "f5",
         "msom",
         "motor MSOM + k-WTA (area F5): the robot's own grasps",
-        inputs=("joint_states", "mns/grasp_event"),
+        inputs=("joint_states", "mns/grasp_event", "clock"),
         outputs=("f5/code", "f5/activity"),
         params=_MSOM_PARAMS,
         fixed={"area": "F5"},
@@ -297,7 +336,7 @@ GRAPH: tuple[NodeSpec, ...] = (
         "stsp",
         "msom",
         "visual MSOM + k-WTA (area STSp): every grasp seen",
-        inputs=("stsp/input", "mns/grasp_event"),
+        inputs=("stsp/input", "mns/grasp_event", "clock"),
         outputs=("stsp/code", "stsp/activity"),
         params=_MSOM_PARAMS,
         fixed={"area": "STSp"},

@@ -438,7 +438,7 @@ def test_dataset_names_the_grasp_with_missing_views(tmp_path):
 
 
 def test_sequence_gaps_count_what_each_publisher_sent_and_never_came():
-    from mns_ros.bags.recorder import SequenceGaps
+    from mns_ros.ros.gaps import SequenceGaps
 
     gaps = SequenceGaps()
     a, b = {"data": b"\x01" * 16}, {"data": b"\x02" * 16}

@@ -41,8 +41,18 @@ def test_joint_positions_reorders_and_checks():
         cause(joint_positions, JointState(name=NAMES, position=[0.0] * 15), NAMES) == "wrong_length"
     )
     assert (
-        cause(joint_positions, JointState(name=["a"] * 16, position=[0.0] * 16), NAMES)
+        cause(
+            joint_positions,
+            JointState(name=[f"x{i}" for i in range(16)], position=[0.0] * 16),
+            NAMES,
+        )
         == "unknown_joint_names"
+    )
+    twice = [*NAMES[:15], NAMES[0]]  # one of ours named twice: which value is it?
+    assert (
+        cause(joint_positions, JointState(name=[*NAMES, NAMES[0]], position=[0.0] * 17), NAMES)
+        == cause(joint_positions, JointState(name=twice, position=[0.0] * 16), NAMES)
+        == "repeated_joint_names"
     )
     assert (
         cause(joint_positions, JointState(name=NAMES, position=[float("nan")] + [0.0] * 15), NAMES)
@@ -104,6 +114,7 @@ def test_commands_by_joint_name():
     assert q.tolist() == [1.0, 0.0, 3.0]
     for msg, cause in [
         (JointState(name=["a", "z"], position=[0.0, 0.0]), "unknown_joint_names"),
+        (JointState(name=["a", "a"], position=[0.0, 1.0]), "repeated_joint_names"),
         (JointState(name=["a"], position=[]), "wrong_length"),
         (JointState(name=["a"], position=[float("nan")]), "nan"),
     ]:

@@ -181,13 +181,15 @@ def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(
         "/mns/grasp_event": (
             GraspEvent,
             [
-                GraspEvent(
-                    phase=GraspEvent.PHASE_END,
-                    sequence_id=424_243,
-                    steps=3,
-                    header=_header(Time(sec=10_000)),
-                ),
+                GraspEvent(phase=GraspEvent.PHASE_END, sequence_id=424_243, steps=3),
                 GraspEvent(phase=GraspEvent.PHASE_START, perspective=45, sequence_id=5),
+                GraspEvent(  # a valid START, stamped hours ahead of the simulator's clock
+                    phase=GraspEvent.PHASE_START,
+                    actor=GraspEvent.ACTOR_OTHER,
+                    perspective=90,
+                    sequence_id=424_244,
+                    header=_header(Time(sec=20_000)),
+                ),
             ],
         ),
     }
@@ -208,8 +210,15 @@ def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(
         "arm_sim": {"unknown_joint_names", "nan", "wrong_length"},
         "cacla_motor": {"wrong_length", "nan", "unknown_joint_names", "bad_quaternion"},
         "f5": {"wrong_length", "nan", "unknown_joint_names", "end_without_start", "bad_event"},
-        "camera": {"wrong_length", "nan", "end_without_start", "bad_event"},
-        "stsp": {"wrong_length", "nan", "out_of_range", "end_without_start", "bad_event"},
+        "camera": {"wrong_length", "nan", "end_without_start", "bad_event", "future_stamp"},
+        "stsp": {
+            "wrong_length",
+            "nan",
+            "out_of_range",
+            "end_without_start",
+            "bad_event",
+            "future_stamp",
+        },
         "bal_pf": {"code_too_large", "wrong_area", "no_sequence"},
         "stsa": {"code_too_large", "wrong_area", "bad_event", "no_sequence"},
     }

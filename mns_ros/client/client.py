@@ -59,6 +59,7 @@ class GraspStatus(enum.Enum):
     REFUSED = "refused"  # cacla_motor refused the request (busy, bad request, ...)
     ABANDONED = "abandoned"  # cacla_motor gave the grasp up (the simulator did not answer, ...)
     TIMED_OUT = "timed_out"  # not everything came within the timeout
+    INCOMPLETE = "incomplete"  # every final came, but some say inputs of them were lost
 
 
 @dataclass
@@ -80,6 +81,7 @@ class GraspResult:
     recognized: dict[str, str] = field(default_factory=dict)
     scores: dict[str, tuple[float, ...]] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+    missing: dict[str, int] = field(default_factory=dict)  # final -> its missing_steps (> 0)
     sequence: Sequence | None = None
 
     @property
@@ -364,6 +366,10 @@ class MnsClient:
         if s is not None:
             _describe(out, s, since)
         if done():
+            if out.missing:
+                out.status = GraspStatus.INCOMPLETE
+                lost = ", ".join(f"{k} {n}" for k, n in out.missing.items())
+                out.reason = f"finals made from fewer inputs than the grasp had (missing: {lost})"
             return out
         if seq in self.abandoned:
             out.status, out.reason = GraspStatus.ABANDONED, self.abandoned[seq]
@@ -400,9 +406,12 @@ class MnsClient:
     def _on_event(self, msg) -> None:
         self.events.append(msg)
         s = self._seq(msg.sequence_id)
-        phase = {msg.PHASE_START: "start", msg.PHASE_END: "end"}.get(msg.phase, "result")
-        setattr(s, phase, msg)
-        s.wall[phase] = time.monotonic()
+        if msg.phase == msg.PHASE_ABANDONED:
+            self.abandoned[int(msg.sequence_id)] = msg.reason or "abandoned"
+        else:
+            phase = {msg.PHASE_START: "start", msg.PHASE_END: "end"}.get(msg.phase, "result")
+            setattr(s, phase, msg)
+            s.wall[phase] = time.monotonic()
         self._notify("event", msg)
 
     def _on_joints(self, actor: int, msg) -> None:
@@ -464,11 +473,15 @@ def _describe(out: GraspResult, s: Sequence, since: float | None) -> None:
         f = s.final(key)
         if f is not None:
             out.codes[key] = tuple(int(u) for u in f.active)
+            if f.missing_steps:
+                out.missing[key] = int(f.missing_steps)
     for source in ("mirror", "stsa"):
         r = s.final_recognition(source)
         if r is not None:
             out.recognized[source] = GRASPS[r.grasp]
             out.scores[source] = tuple(float(v) for v in r.scores)
+            if r.missing_steps:
+                out.missing[f"recognition_{source}"] = int(r.missing_steps)
     if since is not None:
         for stage in ("start", "end", "result"):
             if stage in s.wall:

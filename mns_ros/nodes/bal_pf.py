@@ -58,6 +58,7 @@ class BalPfNode(MnsNode):
                 msg.final,
                 msg.header.stamp,
                 x_B if self.p.publish_activations else None,
+                msg.missing_steps,
             )
         )
         if self.pub_image is not None:
@@ -83,6 +84,7 @@ class BalPfNode(MnsNode):
                 msg.final,
                 msg.header.stamp,
                 y_F if self.p.publish_activations else None,
+                msg.missing_steps,
             )
         )
         self.count("expected_codes")

@@ -40,6 +40,7 @@ PHASES = {
     "start": GraspEvent.PHASE_START,
     "end": GraspEvent.PHASE_END,
     "result": GraspEvent.PHASE_RESULT,
+    "abandoned": GraspEvent.PHASE_ABANDONED,
 }
 
 
@@ -207,6 +208,9 @@ class CaclaMotorNode(MnsNode):
                 self.get_logger().warning(
                     ABANDONED.format(seq=job.seq, grasp=job.grasp, actor=job.actor, why=why)
                 )
+                # every node holding the sequence closes it (no final), clients learn why
+                t = max(job.last_t, self.latest_t[job.actor])
+                self._event(job, Event("abandoned", t, job.n), reason=why)
                 self.count("grasps_abandoned")
         if job.done and self.job is job:
             self.job = None
@@ -253,7 +257,7 @@ class CaclaMotorNode(MnsNode):
         msg.header.stamp = time_msg(t)
         self.pub_cmd[actor].publish(msg)
 
-    def _event(self, job: GraspJob, e: Event) -> None:
+    def _event(self, job: GraspJob, e: Event, reason: str = "") -> None:
         ev = GraspEvent(
             phase=PHASES[e.phase],
             grasp=GRASPS.index(job.grasp),
@@ -262,6 +266,7 @@ class CaclaMotorNode(MnsNode):
             sequence_id=job.seq,
             steps=e.steps,
             success=e.success,
+            reason=reason,
         )
         ev.header.stamp = time_msg(e.t)
         ev.header.frame_id = job.actor

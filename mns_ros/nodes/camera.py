@@ -80,9 +80,8 @@ class CameraNode(MnsNode):
                 "this scene's eye, so live input will not look like training input"
             )
         self.pub = self.publisher("stsp/input")
-        self.stream = GatedStream(self, self, self.p.end_timeout, accepts=_acting)
+        self.stream = GatedStream(self, self, accepts=_acting)
         self.subscription("arm/keypoints", self._on_keypoints)
-        self.subscription("mns/grasp_event", self.stream.event)
         self.get_logger().info(f"projecting onto {which}, rescaled by {rd.file('encoding.json')}")
 
     def _on_keypoints(self, msg: Keypoints) -> None:
@@ -118,6 +117,9 @@ class CameraNode(MnsNode):
         self.count("steps")
 
     def on_final(self, final) -> None:
+        pass
+
+    def on_abandon(self, abandoned) -> None:
         pass
 
 

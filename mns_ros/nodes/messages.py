@@ -11,7 +11,7 @@ from builtin_interfaces.msg import Time
 from mns_msgs.msg import GraspEvent, Keypoints, SparseCode
 from sensor_msgs.msg import Image, JointState
 
-from ..body import GRASPS, PERSPECTIVES
+from ..body import GRASPS
 from .errors import BadMessage
 
 PHASES = (
@@ -39,10 +39,14 @@ def check_event(msg: GraspEvent) -> GraspEvent:
         raise BadMessage(
             "bad_event", f"GraspEvent actor {msg.actor}, expected 0 (SELF) or 1 (OTHER)"
         )
-    if msg.perspective not in PERSPECTIVES:
-        views = ", ".join(map(str, PERSPECTIVES))
+    if not 0 <= msg.perspective < 360:
         raise BadMessage(
-            "bad_event", f"GraspEvent perspective {msg.perspective}, expected one of {views}"
+            "bad_event", f"GraspEvent perspective {msg.perspective}, expected 0..359 deg"
+        )
+    if msg.actor == GraspEvent.ACTOR_SELF and msg.perspective != 0:
+        raise BadMessage(
+            "bad_event",
+            f"GraspEvent of the robot's own grasp with perspective {msg.perspective}, expected 0",
         )
     if msg.sequence_id == 0:
         raise BadMessage("bad_event", "GraspEvent sequence_id 0 (ids start at 1)")
@@ -59,6 +63,9 @@ def joint_positions(msg: JointState, names: Sequence[str]) -> np.ndarray:
             f"JointState has {len(msg.name)} names but {len(msg.position)} positions",
         )
     index = {n: i for i, n in enumerate(msg.name)}
+    if len(index) != len(msg.name):
+        twice = sorted({n for n in msg.name if list(msg.name).count(n) > 1})
+        raise BadMessage("repeated_joint_names", f"JointState names {', '.join(twice[:4])} twice")
     missing = [n for n in names if n not in index]
     if missing:
         unknown = [n for n in msg.name if n not in set(names)]
@@ -83,6 +90,8 @@ def command_targets(msg: JointState, names, current: np.ndarray) -> np.ndarray:
             "wrong_length", f"command has {len(msg.name)} names but {len(msg.position)} positions"
         )
     index = {n: i for i, n in enumerate(names)}
+    if len(set(msg.name)) != len(msg.name):
+        raise BadMessage("repeated_joint_names", "command names a joint twice")
     unknown = [n for n in msg.name if n not in index]
     if unknown:
         raise BadMessage(
@@ -162,6 +171,8 @@ def code_bits(msg: SparseCode, area: str, rows: int, cols: int) -> np.ndarray:
         raise BadMessage(
             "wrong_length", f"SparseCode has {len(msg.activations)} activations, expected 0 or {n}"
         )
+    if len(msg.activations) and not np.isfinite(np.asarray(msg.activations)).all():
+        raise BadMessage("nan", "SparseCode activations hold NaN or infinite values")
     bits = np.zeros(n, dtype=np.float64)
     bits[active] = 1.0
     return bits
@@ -190,8 +201,17 @@ def make_code(
     final: bool,
     stamp: Time,
     activations: np.ndarray | None = None,
+    missing: int = 0,
 ) -> SparseCode:
-    msg = SparseCode(area=area, rows=rows, cols=cols, sequence_id=seq, step=step, final=final)
+    msg = SparseCode(
+        area=area,
+        rows=rows,
+        cols=cols,
+        sequence_id=seq,
+        step=step,
+        final=final,
+        missing_steps=int(missing),
+    )
     idx = np.sort(np.asarray(active, dtype=np.uint16))
     msg.k = len(idx)
     msg.active = idx.tolist()

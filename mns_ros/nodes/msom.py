@@ -21,6 +21,7 @@ import numpy as np
 from mns_msgs.msg import GraspEvent, Keypoints
 from sensor_msgs.msg import JointState
 
+from ..body import PERSPECTIVES
 from ..graph import NodeSpec, node
 from ..ros.stamps import stamp_ns, time_msg
 from .errors import ParameterError
@@ -53,14 +54,11 @@ class MsomNode(MnsNode):
         self.pub_code = self.publisher(f"{prefix}/code")
         self.pub_image = self.publisher(f"{prefix}/activity") if self.p.activity_image else None
         if f5:
-            self.stream = GatedStream(
-                self, self, self.p.end_timeout, want=lambda ev: ev.actor == GraspEvent.ACTOR_SELF
-            )
+            self.stream = GatedStream(self, self, want=lambda ev: ev.actor == GraspEvent.ACTOR_SELF)
             self.subscription("joint_states", self._on_joints)
         else:
-            self.stream = GatedStream(self, self, self.p.end_timeout, accepts=_same_view)
+            self.stream = GatedStream(self, self, accepts=self._same_view)
             self.subscription("stsp/input", self._on_retina)
-        self.subscription("mns/grasp_event", self.stream.event)
         self.get_logger().info(
             f"{self.area} MSOM {self.rows}x{self.cols}, k = {self.live.k}, from {rd.path}"
         )
@@ -72,15 +70,40 @@ class MsomNode(MnsNode):
             return
         s = self.encoding.motor(q)
         t = stamp_ns(msg.header.stamp)
-        self.stream.input(t, (t, None, None, s))
+        self.stream.input(t, (t, None, None, s, 0))
 
     def _on_retina(self, msg: Keypoints) -> None:
         r = self.parse(retina_array, msg)
         actor = None if r is None else self.parse(keypoints_actor, msg)
         if actor is None:
             return
+        view = int(msg.perspective)
+        if actor == Keypoints.ACTOR_SELF and view not in PERSPECTIVES:
+            self.drop(
+                "wrong_perspective",
+                f"a self view at {view} deg: the camera turns the "
+                f"robot's own grasps to {PERSPECTIVES} only",
+            )
+            return
         t = stamp_ns(msg.header.stamp)
-        self.stream.input(t, (t, actor, int(msg.perspective), r))
+        self.stream.input(t, (t, actor, view, r, int(msg.sequence_id)))
+
+    def _same_view(self, event: GraspEvent, payload) -> bool:
+        """An input of the sequence: the sequence's actor, seen from where it stands (the
+        robot's own grasps: the self view). An input of this very sequence seen from
+        elsewhere is counted."""
+        _, actor, view, _, seq = payload
+        if actor != event.actor:
+            return False
+        if view == event.perspective:
+            return True
+        if actor == Keypoints.ACTOR_OTHER and seq == event.sequence_id:
+            self.drop(
+                "wrong_perspective",
+                f"input of sequence {seq} at {view} deg; the "
+                f"sequence is seen from {event.perspective} deg",
+            )
+        return False
 
     # --- gate actions --------------------------------------------------------------------
     def on_reset(self, seq: int, event) -> None:
@@ -100,14 +123,30 @@ class MsomNode(MnsNode):
         active = self.final.encode(np.array([p[3] for p in final.payloads]))
         # stamped with the last input of the sequence (the END's step)
         last = final.payloads[-1][0]
-        self._publish(active, self.final.distances, final.seq, final.steps - 1, True, last)
+        self._publish(
+            active, self.final.distances, final.seq, final.steps - 1, True, last, final.missing
+        )
 
-    def _publish(self, active, d, seq, step, final, t) -> None:
+    def on_abandon(self, abandoned) -> None:
+        self.live.reset()
+
+    def _publish(self, active, d, seq, step, final, t, missing: int = 0) -> None:
         stamp = time_msg(t)
         y = np.exp(-d)  # eq. 3.29: y_i = exp(-d_i)
         activations = y if self.p.publish_activations else None
         self.pub_code.publish(
-            make_code(self.area, self.rows, self.cols, active, seq, step, final, stamp, activations)
+            make_code(
+                self.area,
+                self.rows,
+                self.cols,
+                active,
+                seq,
+                step,
+                final,
+                stamp,
+                activations,
+                missing,
+            )
         )
         if self.pub_image is not None:
             self.pub_image.publish(
@@ -122,11 +161,6 @@ def _check_fixed(spec: NodeSpec, p) -> None:
                 f"parameter '{name}' = {getattr(p, name)!r}: the {spec.executable} executable "
                 f"runs {name} {value!r} (the generic msom executable takes any)"
             )
-
-
-def _same_view(event: GraspEvent, payload) -> bool:
-    _, actor, perspective, _ = payload
-    return actor == event.actor and perspective == event.perspective
 
 
 def main(args=None) -> int:

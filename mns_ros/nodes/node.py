@@ -14,9 +14,11 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 
 from ..graph import TOPICS, NodeSpec
 from ..ros.diagnostics import match_values, status_array
+from ..ros.gaps import SequenceGaps
 from ..ros.introspect import import_type
 from ..ros.qos import profile
 from ..ros.spin import spin_until_stopped
@@ -50,6 +52,8 @@ class MnsNode(Node):
         super().__init__(name or spec.name, **kwargs)
         self.spec = spec
         self._matched_total: dict[str, int] = {}
+        self._optional: set[str] = set()  # inputs the graph may lack (mns_ros.ros.matching)
+        self.gaps = SequenceGaps()
         self.p = declare(self, spec.params, {**spec.fixed, **(defaults or {})}, self.CHECKS)
         self.drop = Drops(self.get_logger().warning)
         self.stats: dict[str, int] = {}
@@ -64,11 +68,33 @@ class MnsNode(Node):
             import_type(t.type), topic, profile(t.qos), event_callbacks=events
         )
 
-    def subscription(self, topic: str, callback: Callable[[Any], None]):
+    def subscription(self, topic: str, callback: Callable[[Any], None], optional: bool = False):
+        """Subscribe to a declared topic. Messages arrive serialized: one larger than the
+        type's limit is dropped before any work (``oversized``); the publishers' sequence
+        numbers show messages lost on the way (``lost/<topic>`` on /diagnostics). An
+        ``optional`` input (the clock) is not required for the graph to count as matched."""
         t = TOPICS[topic]
+        cls = import_type(t.type)
+        limit = t.max_bytes
+        name = self.resolve_topic_name(topic)
+
+        def on_raw(data: bytes, info) -> None:
+            if limit is not None and len(data) > limit:
+                self.drop("oversized", f"{name}: a message of {len(data)} bytes, at most {limit}")
+                return
+            self.gaps.see(name, info.get("publisher_gid"), info.get("publication_sequence_number"))
+            try:
+                msg = deserialize_message(data, cls)
+            except Exception as exc:  # the bytes are not a message of this type
+                self.drop("undecodable", f"{name}: {type(exc).__name__}")
+                return
+            callback(msg)
+
+        if optional:
+            self._optional.add(name)
         events = SubscriptionEventCallbacks(matched=self._match_counter("publishers", topic))
         return self.create_subscription(
-            import_type(t.type), topic, callback, profile(t.qos), event_callbacks=events
+            cls, topic, on_raw, profile(t.qos), raw=True, event_callbacks=events
         )
 
     def _match_counter(self, side: str, topic: str):
@@ -111,7 +137,8 @@ class MnsNode(Node):
         values = {f"dropped/{c}": str(n) for c, n in sorted(drops.counts.items())}
         values["dropped/total"] = str(drops.total)
         values.update({k: str(v) for k, v in sorted(self.stats.items())})
-        values.update(match_values(self))
+        values.update(match_values(self, skip=self._optional))
+        values.update({f"lost{t}": str(n) for t, n in sorted(self.gaps.lost.items())})
         values.update({k: str(v) for k, v in sorted(self._matched_total.items())})
         values.update(self.diagnostic_values())
         self._diagnostics.publish(status_array(self, values, message, warn=bool(drops.total)))

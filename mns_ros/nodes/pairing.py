@@ -89,6 +89,15 @@ class CodePairing:
             out += self._when_known(Ready("stsa", seq, -1, stsp[0], active, stsp[1]))
         return out
 
+    def forget(self, seq: int) -> int:
+        """Drop everything held for sequence ``seq`` (it was abandoned); how many items."""
+        n = len(self._waiting.pop(seq, []))
+        for held in (self._stsp, self._mirror):
+            for key in [k for k in held if k[0] == seq]:
+                del held[key]
+                n += 1
+        return n
+
     def expire(self) -> list[tuple[int, int]]:
         """(sequence, items dropped) for every sequence whose START has not come within
         ``wait_s`` of its first waiting item."""

@@ -57,9 +57,12 @@ class StsaNode(MnsNode):
 
     # --- inputs --------------------------------------------------------------------------
     def _on_event(self, msg: GraspEvent) -> None:
-        if self.parse(check_event, msg) is None or msg.phase != GraspEvent.PHASE_START:
+        if self.parse(check_event, msg) is None:
             return
-        self._do(self.pairing.start(int(msg.sequence_id), int(msg.perspective)))
+        if msg.phase == GraspEvent.PHASE_START:
+            self._do(self.pairing.start(int(msg.sequence_id), int(msg.perspective)))
+        elif msg.phase == GraspEvent.PHASE_ABANDONED:
+            self.pairing.forget(int(msg.sequence_id))
 
     def _on_stsp(self, msg: SparseCode) -> None:
         active = self.parse(code_active, msg, "STSp", *self.stsp_shape)
@@ -98,7 +101,16 @@ class StsaNode(MnsNode):
         activations = a if self.p.publish_activations else None
         self.pub_code.publish(
             make_code(
-                "STSa", rows, cols, code, msg.sequence_id, msg.step, msg.final, stamp, activations
+                "STSa",
+                rows,
+                cols,
+                code,
+                msg.sequence_id,
+                msg.step,
+                msg.final,
+                stamp,
+                activations,
+                msg.missing_steps,
             )
         )
         if self.pub_image is not None:
@@ -116,6 +128,7 @@ class StsaNode(MnsNode):
             perspective=view,
             source=source,
             grasp=int(grasp),
+            missing_steps=msg.missing_steps,
         )
         r.scores = np.asarray(scores, dtype=np.float32).tolist()
         r.header.stamp = msg.header.stamp

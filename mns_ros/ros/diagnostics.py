@@ -13,12 +13,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 PLUMBING = ("/parameter_events", "/rosout", "/diagnostics")
 
 
-def match_values(node) -> dict[str, str]:
-    """The node's current matched counts, keyed as ros/matching.py reads them."""
+def match_values(node, skip=()) -> dict[str, str]:
+    """The node's current matched counts, keyed as ros/matching.py reads them; the
+    subscriptions named in ``skip`` (optional inputs) are left out."""
     values = {
         f"publishers{s.topic_name}": str(s.get_publisher_count())
         for s in node.subscriptions
-        if s.topic_name not in PLUMBING
+        if s.topic_name not in PLUMBING and s.topic_name not in skip
     }
     values.update(
         {

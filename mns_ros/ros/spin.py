@@ -7,15 +7,25 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+__all__ = ["spin_until_stopped"]
+
 
 def spin_until_stopped(node: Node) -> int:
     """Spin ``node`` until it is interrupted; destroy it and shut rclpy down. Returns 0,
-    the exit status of a process that was stopped as asked."""
+    the exit status of a process that was stopped as asked. A callback that was running
+    when the signal shut the context down fails on the dead context (RCLError: "publisher's
+    context is invalid"); that is the stop, not an error."""
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:  # rclpy's RCLError is one
+        if node.context.ok():
+            raise
     finally:
-        node.destroy_node()
+        try:
+            node.destroy_node()
+        except RuntimeError:  # entities of a context already gone
+            pass
         rclpy.try_shutdown()
     return 0
