@@ -158,6 +158,7 @@ def test_malformed_input_on_every_topic_is_dropped_counted_and_survived(
                 Keypoints(retina=[0.0] * 39),
                 Keypoints(retina=[float("nan")] * 40),
                 Keypoints(retina=[3.0] * 40),
+                Keypoints(retina=[0.0] * 40, perspective=45),  # no self view is turned to 45
             ],
         ),
         "/stsp/code": (

@@ -5,14 +5,16 @@ asks again for a placement left unanswered and reports a grasp it gives up."""
 
 from __future__ import annotations
 
+import random
 import shutil
+import signal
 import subprocess
 import sys
 import time
 
 import pytest
 from geometry_msgs.msg import Point
-from helpers import client_of
+from helpers import client_of, wait_for
 from sensor_msgs.msg import JointState
 
 from mns_ros.client import ClientError, GraspStatus
@@ -259,3 +261,22 @@ def test_an_unanswered_placement_is_asked_again(graph_run, processes, ros_node):
         requests[1].size
     )
     assert r.reason == "no pose of the placed object on arm/object_pose within 3 s"
+
+
+def test_arm_sim_stops_cleanly_on_sigterm_whenever_it_comes(processes, tmp_path):
+    """Free-running (a timer publishing all the time), arm_sim is stopped at a random moment
+    five times: it exits 0 every time and never prints a traceback (a timer that published
+    on the dead context used to)."""
+    rng = random.Random(0)
+    for i in range(5):
+        log = tmp_path / f"arm_sim{i}.log"
+        proc = processes(
+            *node_argv("arm_sim", "real_time_factor:=0.0"),
+            stdout=open(log, "w"),
+            stderr=subprocess.STDOUT,
+        )
+        assert wait_for(lambda log=log: "MuJoCo scene" in log.read_text(), 60), log.read_text()
+        wait_for(lambda: False, rng.uniform(0.0, 0.5))  # a random moment of its loop
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(30) == 0, log.read_text()
+        assert "Traceback" not in log.read_text() and "RCLError" not in log.read_text()

@@ -37,6 +37,7 @@ from sensor_msgs.msg import JointState
 from ..body import ACTORS, GRASPS, JOINT_NAMES, PERSPECTIVES, grasp_index
 from ..graph import ACTOR_TOPICS, GRAPH
 from ..ros.diagnostics import values_by_node
+from ..ros.gaps import SequenceGaps
 from ..ros.matching import not_rejoined, unheard, unmatched
 from ..ros.motor_reports import is_not_ready, parse_abandoned
 from ..ros.qos import EVENTS, STREAM, watcher
@@ -137,6 +138,7 @@ class MnsClient:
         self.on_message: Callable[[str, object], None] | None = None
         self._joints = {0: deque(maxlen=4000), 1: deque(maxlen=4000)}  # actor -> (stamp, q)
         self.subscriptions: dict[str, object] = {}
+        self.gaps = SequenceGaps()  # gaps.lost: topic -> messages that never reached us
         events, stream = watcher(EVENTS), watcher(STREAM)  # the graph's profiles, deeper
         self._subscribe(GraspEvent, "mns/grasp_event", self._on_event, events)
         self._subscribe(Keypoints, "stsp/input", self._on_input, stream)
@@ -395,7 +397,12 @@ class MnsClient:
     # --- collection ----------------------------------------------------------------------
     def _subscribe(self, msg_type, topic: str, callback, qos) -> None:
         name = self.topic(topic)
-        self.subscriptions[name] = self.node.create_subscription(msg_type, name, callback, qos)
+
+        def counted(msg, info) -> None:  # messages lost on the way here are counted
+            self.gaps.see(name, info.get("publisher_gid"), info.get("publication_sequence_number"))
+            callback(msg)
+
+        self.subscriptions[name] = self.node.create_subscription(msg_type, name, counted, qos)
 
     def _seq(self, seq: int) -> Sequence:
         s = self.sequences.get(int(seq))

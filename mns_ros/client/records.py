@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..ros.stamps import stamp_ns
+
 __all__ = ["CODE_TOPICS", "Sequence"]
 
 # code topic -> key in Sequence.codes
@@ -51,10 +53,17 @@ class Sequence:
         return finals[-1] if finals else None
 
     def visual(self, perspective: int | None = None) -> np.ndarray:
-        """(T, 40) retina values of the sequence as sent on stsp/input (in the
-        sequence's perspective by default), in step order, steps 0..END.steps-1."""
+        """(T, 40) retina values of the sequence as sent on stsp/input (in the sequence's
+        perspective by default): the inputs stamped within [START, END], in stamp order,
+        one per stamp - the very inputs the nodes' gates take (docs/GRAPH.md), so a stray
+        message carrying the sequence's id but stamped outside it is not among them."""
         p = self.perspective if perspective is None else perspective
-        steps = {int(m.step): m for m in self.inputs if int(m.perspective) == p}
-        n = int(self.end.steps) if self.end is not None else len(steps)
-        rows = [np.asarray(steps[s].retina, dtype=np.float64) for s in range(n) if s in steps]
+        t0 = stamp_ns(self.start.header.stamp)
+        t1 = stamp_ns(self.end.header.stamp) if self.end is not None else None
+        by_stamp = {}
+        for m in self.inputs:
+            t = stamp_ns(m.header.stamp)
+            if int(m.perspective) == p and t >= t0 and (t1 is None or t <= t1):
+                by_stamp.setdefault(t, m)
+        rows = [np.asarray(by_stamp[t].retina, dtype=np.float64) for t in sorted(by_stamp)]
         return np.array(rows)

@@ -61,6 +61,7 @@ class GatedStream:
             end_timeout=p.end_timeout,
         )
         self.clock_ns: int | None = None  # the latest simulation time heard on `clock`
+        node.streams.append(self)
         node.subscription("clock", self._on_clock, optional=True)
         node.subscription("mns/grasp_event", self.event)
         node.create_timer(EXPIRE_PERIOD_S, lambda: self._dispatch(self.gate.expire()))

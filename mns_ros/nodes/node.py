@@ -57,6 +57,7 @@ class MnsNode(Node):
         self.p = declare(self, spec.params, {**spec.fixed, **(defaults or {})}, self.CHECKS)
         self.drop = Drops(self.get_logger().warning)
         self.stats: dict[str, int] = {}
+        self.streams: list = []  # the node's GatedStreams (their state goes on /diagnostics)
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
 
@@ -140,8 +141,22 @@ class MnsNode(Node):
         values.update(match_values(self, skip=self._optional))
         values.update({f"lost{t}": str(n) for t, n in sorted(self.gaps.lost.items())})
         values.update({k: str(v) for k, v in sorted(self._matched_total.items())})
+        values["rss_mb"] = f"{_rss_mb():.1f}"
+        for i, stream in enumerate(self.streams):
+            key = "" if len(self.streams) == 1 else f"/{i}"
+            values[f"sequences/pending{key}"] = str(stream.gate.pending)
+            values[f"inputs/held{key}"] = str(stream.gate.held)
         values.update(self.diagnostic_values())
         self._diagnostics.publish(status_array(self, values, message, warn=bool(drops.total)))
+
+
+def _rss_mb() -> float:
+    """This process's resident memory in MB (Linux /proc; 0 elsewhere)."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
+    except (OSError, ValueError, IndexError):
+        return 0.0
 
 
 def _node_name(default: str, argv: Sequence[str]) -> str:

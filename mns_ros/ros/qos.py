@@ -10,9 +10,13 @@ is harmless. Node status is latched (transient local, depth 1) for late joiners.
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+# Deep enough that a reader starved of CPU for seconds (a START releases a whole sequence
+# at once; four views per step) loses nothing: a reliable keep-last writer overwrites
+# samples a slow reader has not acknowledged once its history is full (measured: 1 grasp
+# in 12 lost 1-2 visual steps at a client with depth 200 and two CPU hogs on 2 cores).
 STREAM = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=200,
+    depth=1000,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
