@@ -265,7 +265,9 @@ def run(args: argparse.Namespace) -> dict:
                         out["max_rss_mb"][n] = max(out["max_rss_mb"].get(n, 0.0), rss)
         finally:
             supervisor.done.set()
-            for p in hogs + floods:
+            for p in hogs:
+                p.kill()
+            for p in floods:
                 stop(p, grace_s=1.0)
             graph.stop()
         logs = Path(graph.log_dir)
@@ -283,7 +285,14 @@ def _one(client, supervisor, faults, rng, args, mind, out, events, retina, hogs,
     actor = 0 if rng.random() < 1 / 3 else 1
     view = 0 if actor == 0 else rng.choice(PERSPECTIVES)
     if faults.load:
-        hogs[:] = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+        hogs[:] = [
+            subprocess.Popen(
+                [sys.executable, "-c", "while True: pass"],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+            for _ in range(2)
+        ]
         out["loaded"] += 1
     lost_before = dict(client.gaps.lost)
     snapshot = {n: dict(v) for n, v in client.diagnostics.items()}
@@ -334,7 +343,8 @@ def _one(client, supervisor, faults, rng, args, mind, out, events, retina, hogs,
             seq, max(0.0, args.timeout - (time.monotonic() - t0)), need, ("mirror", "stsa")
         )
     for p in hogs:
-        stop(p, grace_s=1.0)
+        p.kill()
+        p.wait()
     hogs.clear()
     status = r.status.value if r is not None else "refused"
     out["statuses"][status] = out["statuses"].get(status, 0) + 1
