@@ -45,6 +45,14 @@
     sequence_timeout: 10.0      # s without input after which a sequence with no END is abandoned
     max_steps: 400              # a sequence with more inputs is abandoned
     future_tolerance: 10.0      # s a stamp may run ahead of the clock; later ones are dropped
+    learning: false             # learn the map from the robot's own grasps (mns develop)
+    from_scratch: true          # learning starts from random weights (seed), not the run's
+    seed: 0
+    develop_grasps: 300         # the development's length (its schedule is over it)
+    replay: 100                 # sequences remembered to present again
+    replay_per_grasp: 40        # of them presented per own grasp
+    checkpoint_dir: ""          # where the learned model is written; empty: nowhere
+    checkpoint_every: 25        # own grasps between checkpoints
 
 /stsp:
   ros__parameters:
@@ -57,6 +65,14 @@
     sequence_timeout: 10.0      # s without input after which a sequence with no END is abandoned
     max_steps: 400              # a sequence with more inputs is abandoned
     future_tolerance: 10.0      # s a stamp may run ahead of the clock; later ones are dropped
+    learning: false             # learn the map from the robot's own grasps (mns develop)
+    from_scratch: true          # learning starts from random weights (seed), not the run's
+    seed: 0
+    develop_grasps: 300         # the development's length (its schedule is over it)
+    replay: 100                 # sequences remembered to present again
+    replay_per_grasp: 40        # of them presented per own grasp
+    checkpoint_dir: ""          # where the learned model is written; empty: nowhere
+    checkpoint_every: 25        # own grasps between checkpoints
 
 /bal_pf:
   ros__parameters:
@@ -64,6 +80,15 @@
     publish_activations: true   # x^B on f5/mirror, y^F on stsp/expected
     activity_image: true        # f5/mirror/activity
     image_scale: 8
+    learning: false             # learn the net from the robot's own grasps (mns develop)
+    from_scratch: true
+    seed: 0
+    develop_grasps: 300
+    replay: 600                 # code pairs remembered
+    epochs_per_grasp: 3         # replay batches presented per own grasp
+    batch: 400                  # pairs per batch
+    checkpoint_dir: ""
+    checkpoint_every: 25
 
 /stsa:
   ros__parameters:
@@ -73,3 +98,9 @@
     activity_image: true        # stsa/activity
     image_scale: 8
     event_wait: 2.0             # s a code may wait for its sequence's START
+    learning: false             # learn STSa and the read-out from the robot's own grasps
+    from_scratch: true
+    seed: 0
+    develop_grasps: 300
+    checkpoint_dir: ""
+    checkpoint_every: 25

@@ -90,6 +90,13 @@ TOPICS: dict[str, Topic] = {
         Topic("stsp/code", SPARSE_CODE, "stream", "STSp code per step, then the final one"),
         Topic("f5/mirror", SPARSE_CODE, "stream", "mirror activity: F5 code evoked by sight"),
         Topic("stsp/expected", SPARSE_CODE, "stream", "STSp code the F5 code predicts"),
+        Topic(
+            "stsp/views",
+            SPARSE_CODE,
+            "stream",
+            "learning: the final STSp codes of the other views of the robot's own grasps",
+        ),
+        Topic("f5/mirror/views", SPARSE_CODE, "stream", "learning: their mirror codes"),
         Topic("stsa/code", SPARSE_CODE, "stream", "STSa code per step, then the final one"),
         Topic("mns/recognition", RECOGNITION, "events", "grasp type and scores, per step"),
         Topic("f5/activity", IMAGE, "images", "F5 activity picture (mono8)", record=False),
@@ -205,6 +212,36 @@ def _sequences(what: str) -> tuple[Param, ...]:
     )
 
 
+def _learning(model: str, extra: tuple[Param, ...] = ()) -> tuple[Param, ...]:
+    """The parameters of a node whose model can learn as the robot grasps
+    (mns_ros.pipeline.development; `mns develop` sets them)."""
+    return (
+        Param("learning", False, f"learn the {model} from the robot's own grasps as they complete"),
+        Param(
+            "from_scratch",
+            True,
+            f"learning starts from an untrained {model} (random "
+            "weights from seed, the run's shape and parameters); false: from the run's",
+        ),
+        Param("seed", 0, "seed of the untrained weights and of the replay", range=(0, 2**31 - 1)),
+        Param(
+            "develop_grasps",
+            300,
+            "the development's length in own grasps (the schedule of "
+            "mns_ros.pipeline.development.Schedule is over it)",
+            range=(1, 1_000_000),
+        ),
+        *extra,
+        Param(
+            "checkpoint_dir",
+            "",
+            "where the learned model is written (atomically) every "
+            "checkpoint_every own grasps and at shutdown; empty: nowhere",
+        ),
+        Param("checkpoint_every", 25, "own grasps between checkpoints", range=(1, 1_000_000)),
+    )
+
+
 _MSOM_PARAMS = (
     Param(
         "area",
@@ -215,6 +252,18 @@ _MSOM_PARAMS = (
     RUN_DIR,
     *_activity("the map's activity exp(-d)", "<area>/activity"),
     *_sequences("inputs"),
+    *_learning(
+        "map",
+        (
+            Param("replay", 100, "sequences the map remembers to present again", range=(1, 100000)),
+            Param(
+                "replay_per_grasp",
+                40,
+                "remembered sequences presented per own grasp",
+                range=(0, 100000),
+            ),
+        ),
+    ),
 )
 
 GRAPH: tuple[NodeSpec, ...] = (
@@ -337,7 +386,7 @@ GRAPH: tuple[NodeSpec, ...] = (
         "msom",
         "visual MSOM + k-WTA (area STSp): every grasp seen",
         inputs=("stsp/input", "mns/grasp_event", "clock"),
-        outputs=("stsp/code", "stsp/activity"),
+        outputs=("stsp/code", "stsp/activity", "stsp/views"),
         params=_MSOM_PARAMS,
         fixed={"area": "STSp"},
         entry="main_stsp",
@@ -346,15 +395,43 @@ GRAPH: tuple[NodeSpec, ...] = (
         "bal_pf",
         "bal_pf",
         "PF BAL: backward = mirror code, forward = expected visual code",
-        inputs=("stsp/code", "f5/code"),
-        outputs=("f5/mirror", "f5/mirror/activity", "stsp/expected"),
-        params=(RUN_DIR, *_activity("x^B (mirror) and y^F (expected)", "f5/mirror/activity")),
+        inputs=("stsp/code", "f5/code", "stsp/views", "mns/grasp_event"),
+        outputs=("f5/mirror", "f5/mirror/activity", "stsp/expected", "f5/mirror/views"),
+        params=(
+            RUN_DIR,
+            *_activity("x^B (mirror) and y^F (expected)", "f5/mirror/activity"),
+            *_learning(
+                "BAL net",
+                (
+                    Param("replay", 600, "code pairs remembered", range=(1, 1_000_000)),
+                    Param(
+                        "epochs_per_grasp",
+                        3,
+                        "presentations of a replay batch per own grasp",
+                        range=(0, 10000),
+                    ),
+                    Param(
+                        "batch",
+                        400,
+                        "pairs drawn from the replay memory per epoch",
+                        range=(1, 1_000_000),
+                    ),
+                ),
+            ),
+        ),
     ),
     NodeSpec(
         "stsa",
         "stsa",
         "STSa on STSp + mirror codes; recognition from the mirror and STSa codes",
-        inputs=("stsp/code", "f5/mirror", "mns/grasp_event"),
+        inputs=(
+            "stsp/code",
+            "f5/mirror",
+            "mns/grasp_event",
+            "f5/code",
+            "stsp/views",
+            "f5/mirror/views",
+        ),
         outputs=("stsa/code", "stsa/activity", "mns/recognition"),
         params=(
             RUN_DIR,
@@ -371,6 +448,7 @@ GRAPH: tuple[NodeSpec, ...] = (
                 "seconds a code may wait for its sequence's START",
                 range=(0.01, 60.0),
             ),
+            *_learning("STSa map and the read-out"),
         ),
     ),
 )
@@ -426,9 +504,25 @@ def markdown() -> str:
     return "\n".join(lines)
 
 
+def update_readme(path: str) -> None:
+    """Write the tables between the README's ``<!-- graph:begin -->`` and
+    ``<!-- graph:end -->`` markers."""
+    with open(path) as f:
+        text = f.read()
+    begin, end = "<!-- graph:begin -->", "<!-- graph:end -->"
+    head, rest = text.split(begin, 1)
+    tail = rest.split(end, 1)[1]
+    with open(path, "w") as f:
+        f.write(f"{head}{begin}\n{markdown()}\n{end}{tail}")
+
+
 if __name__ == "__main__":
     if sys.argv[1:] == ["--markdown"]:
         print(markdown())
+    elif len(sys.argv) == 3 and sys.argv[1] == "--update-readme":
+        update_readme(sys.argv[2])
     else:
-        print("usage: python -m mns_ros.graph --markdown", file=sys.stderr)
+        print(
+            "usage: python -m mns_ros.graph --markdown | --update-readme README.md", file=sys.stderr
+        )
         raise SystemExit(2)

@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Keypoints.msg"
   "msg/GraspEvent.msg"
   "msg/Recognition.msg"
+  "msg/Development.msg"
   "srv/StepSim.srv"
   "srv/PlaceObject.srv"
   "srv/RequestGrasp.srv"

@@ -42,7 +42,7 @@ def test_params_file_sets_exactly_the_declared_parameters():
 def test_readme_tables_are_generated_from_the_declaration():
     text = (ROOT / "README.md").read_text()
     block = text.split("<!-- graph:begin -->")[1].split("<!-- graph:end -->")[0]
-    assert block.strip() == markdown(), "run: python -m mns_ros.graph --markdown"
+    assert block.strip() == markdown(), "run: python -m mns_ros.graph --update-readme README.md"
 
 
 def test_every_declared_topic_is_published_or_read_by_a_node():

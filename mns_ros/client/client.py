@@ -319,9 +319,10 @@ class MnsClient:
         name = GRASPS[grasp] if isinstance(grasp, (int, np.integer)) else grasp
         if a == 0 and perspective != 0:
             raise ValueError("the robot sees its own grasps from 0 deg (perspective must be 0)")
-        if perspective not in PERSPECTIVES:
+        if not 0 <= perspective < 360:
             raise ValueError(
-                f"perspective {perspective}: expected one of {', '.join(map(str, PERSPECTIVES))}"
+                f"perspective {perspective}: expected 0..359 deg (the trained "
+                f"ones: {', '.join(map(str, PERSPECTIVES))})"
             )
         base = dict(grasp=name, actor=ACTORS[a], perspective=int(perspective))
         t0 = time.monotonic()

@@ -49,8 +49,25 @@ def msom_learn(m: MSOM, seq, sigma: float) -> dict[str, np.ndarray]:
     win = np.empty(T, dtype=np.int64)
     second = np.empty(T, dtype=np.int64)
     qerr = np.empty(T)
-    K.train_epoch(m.w, m.c, data, starts, lengths, np.zeros(1, dtype=np.int64), m.alpha, m.beta,
-                  m.gamma, m.cols, float(sigma), float(sigma), 0, T, win, second, qerr)
+    K.train_epoch(
+        m.w,
+        m.c,
+        data,
+        starts,
+        lengths,
+        np.zeros(1, dtype=np.int64),
+        m.alpha,
+        m.beta,
+        m.gamma,
+        m.cols,
+        float(sigma),
+        float(sigma),
+        0,
+        T,
+        win,
+        second,
+        qerr,
+    )
     m.reset()
     return {"winners": win, "second": second, "qe": qerr}
 

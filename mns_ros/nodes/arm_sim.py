@@ -29,7 +29,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
-from ..body import ACTORS, GRASPS, HOME, PERSPECTIVES
+from ..body import ACTORS, GRASPS, HOME
 from ..graph import node
 from ..ros.stamps import seconds_to_ns, time_msg
 from ..sim.arm import ArmSim
@@ -217,10 +217,8 @@ class ArmSimNode(MnsNode):
             return f"actor {r.actor}: expected 0 (SELF) or 1 (OTHER)"
         if ACTORS[r.actor] not in self.actors:
             return "this scene has no demonstrator (parameter demonstrator is false)"
-        if r.actor == PlaceObject.Request.ACTOR_OTHER and r.perspective not in PERSPECTIVES:
-            return (
-                f"perspective {r.perspective}: expected one of {', '.join(map(str, PERSPECTIVES))}"
-            )
+        if r.actor == PlaceObject.Request.ACTOR_OTHER and not 0 <= r.perspective < 360:
+            return f"perspective {r.perspective}: expected 0..359 deg"
         x, y = r.position.x, r.position.y
         if not (np.isfinite([x, y, r.yaw]).all()):
             return "position and yaw must be finite"

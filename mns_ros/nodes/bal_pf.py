@@ -1,4 +1,4 @@
-"""``bal_pf``: the PF pathway, one trained BAL net between the F5 and STSp codes.
+"""``bal_pf``: the PF pathway, one BAL net between the F5 and STSp codes.
 
 Backward (B: visual -> motor): every STSp code evokes an F5 code, the mirror activity,
 on ``f5/mirror`` (with the activity x^B as a picture on ``f5/mirror/activity``). Forward
@@ -6,18 +6,28 @@ on ``f5/mirror`` (with the activity x^B as a picture on ``f5/mirror/activity``).
 expects to see, on ``stsp/expected``. Both through :class:`~mns_ros.pipeline.inference.Mind`
 (BAL then k-WTA with the target map's k), exactly as the offline pipeline computes them.
 
-The node keeps no state between messages: each output is a function of one input code,
-carries its sequence, step, final flag and stamp, so the node can be restarted mid-grasp
-and the graph carries on with the next code.
+Without learning the node keeps no state between messages: each output is a function of
+one input code, carries its sequence, step, final flag, perspective and stamp, so the node
+can be restarted mid-grasp and the graph carries on with the next code. With ``learning``
+the net learns from the robot's own grasps
+(:class:`~mns_ros.pipeline.development.PathwayLearner`): each own grasp's final F5 code and
+its final STSp codes of the four views (``stsp/code``, ``stsp/views``) make its pairs,
+learned in the order of the grasps' STARTs once all have come; the other views' mirror
+codes go out too (for STSa).
 """
 
 from __future__ import annotations
 
-import numpy as np
-from mns_msgs.msg import SparseCode
+import os
 
+import numpy as np
+from mns_msgs.msg import GraspEvent, SparseCode
+
+from ..body import PERSPECTIVES
 from ..graph import node
-from .messages import activity_image, code_active, make_code
+from ..pipeline.development import PathwayLearner, Schedule, fresh
+from .assembly import GraspAssembly
+from .messages import activity_image, check_event, code_active, make_code
 from .node import MnsNode, run
 from .run_dir import load_run, loading
 
@@ -28,26 +38,48 @@ class BalPfNode(MnsNode):
         rd = load_run(self.p.run_dir)
         with loading():
             self.mind = rd.mind()
+        if self.p.learning and self.p.from_scratch:
+            self.mind.pf = fresh(self.mind.pf, self.p.seed)
         f5, stsp = self.mind.f5.msom, self.mind.stsp.msom
         self.f5_shape = (f5.rows, f5.cols, self.mind.f5.k)
         self.stsp_shape = (stsp.rows, stsp.cols, self.mind.stsp.k)
         self.mind.mirror(np.arange(self.mind.stsp.k))  # warm up before the first grasp
         self.mind.expected_visual(np.arange(self.mind.f5.k))
         self.pub_mirror = self.publisher("f5/mirror")
+        self.pub_views = self.publisher("f5/mirror/views")
         self.pub_expected = self.publisher("stsp/expected")
         self.pub_image = self.publisher("f5/mirror/activity") if self.p.activity_image else None
         self.subscription("stsp/code", self._on_stsp)
         self.subscription("f5/code", self._on_f5)
+        self.subscription("stsp/views", lambda m: self._on_stsp(m, views=True))
+        self.subscription("mns/grasp_event", self._on_event)
+        self.learner = None
+        self.assembly = GraspAssembly(lambda g: "motor" in g and all(p in g for p in PERSPECTIVES))
+        if self.p.learning:
+            self.learner = PathwayLearner(
+                self.mind.pf,
+                f5.n_units,
+                stsp.n_units,
+                Schedule(self.p.develop_grasps),
+                self.p.replay,
+                self.p.epochs_per_grasp,
+                self.p.batch,
+            )
         pf = self.mind.pf
-        self.get_logger().info(f"PF BAL {pf.n_x}-{pf.n_h}-{pf.n_y} from {rd.path}")
+        how = (
+            f"; learning from {'scratch' if self.p.from_scratch else 'it'}" if self.learner else ""
+        )
+        self.get_logger().info(f"PF BAL {pf.n_x}-{pf.n_h}-{pf.n_y} from {rd.path}{how}")
 
-    def _on_stsp(self, msg: SparseCode) -> None:
+    # --- inference -----------------------------------------------------------------------
+    def _on_stsp(self, msg: SparseCode, views: bool = False) -> None:
         active = self.parse(code_active, msg, "STSp", *self.stsp_shape)
         if active is None:
             return
         x_B, mirror = self.mind.mirror(active)
         rows, cols, _ = self.f5_shape
-        self.pub_mirror.publish(
+        activations = x_B if self.p.publish_activations else None
+        (self.pub_views if views else self.pub_mirror).publish(
             make_code(
                 "F5",
                 rows,
@@ -57,15 +89,17 @@ class BalPfNode(MnsNode):
                 msg.step,
                 msg.final,
                 msg.header.stamp,
-                x_B if self.p.publish_activations else None,
+                activations,
                 msg.missing_steps,
+                msg.perspective,
             )
         )
-        if self.pub_image is not None:
+        if self.pub_image is not None and not views:
             self.pub_image.publish(
                 activity_image(x_B, rows, cols, msg.header.stamp, "F5", self.p.image_scale)
             )
         self.count("mirror_codes")
+        self._gather(msg, "view", active)
 
     def _on_f5(self, msg: SparseCode) -> None:
         active = self.parse(code_active, msg, "F5", *self.f5_shape)
@@ -73,6 +107,7 @@ class BalPfNode(MnsNode):
             return
         y_F, expected = self.mind.expected_visual(active)
         rows, cols, _ = self.stsp_shape
+        activations = y_F if self.p.publish_activations else None
         self.pub_expected.publish(
             make_code(
                 "STSp",
@@ -83,11 +118,63 @@ class BalPfNode(MnsNode):
                 msg.step,
                 msg.final,
                 msg.header.stamp,
-                y_F if self.p.publish_activations else None,
+                activations,
                 msg.missing_steps,
             )
         )
         self.count("expected_codes")
+        self._gather(msg, "motor", active)
+
+    # --- learning ------------------------------------------------------------------------
+    def _on_event(self, msg: GraspEvent) -> None:
+        if self.learner is None or self.parse(check_event, msg) is None:
+            return
+        seq = int(msg.sequence_id)
+        if msg.phase == GraspEvent.PHASE_START and msg.actor == GraspEvent.ACTOR_SELF:
+            self.assembly.start(seq)
+        elif msg.phase == GraspEvent.PHASE_ABANDONED:
+            self.assembly.abandon(seq)
+
+    def _gather(self, msg: SparseCode, what: str, active) -> None:
+        if self.learner is None or not msg.final:
+            return
+        key = "motor" if what == "motor" else int(msg.perspective)
+        self.assembly.add(int(msg.sequence_id), key, active, spoil=bool(msg.missing_steps))
+        for _, g in self.assembly.ready():
+            self._learn(g)
+
+    def _learn(self, g: dict) -> None:
+        if self.learner.learn(g["motor"], {p: g[p] for p in PERSPECTIVES}):
+            self.count("learned_grasps")
+        self.count("own_grasps")
+        if self.learner.grasps % self.p.checkpoint_every == 0:
+            self.checkpoint()
+
+    def checkpoint(self) -> None:
+        if not self.p.checkpoint_dir or self.learner is None:
+            return
+        os.makedirs(self.p.checkpoint_dir, exist_ok=True)
+        pf = self.mind.pf
+        pf.meta = {
+            **pf.meta,
+            "k_x": self.mind.f5.k,
+            "k_y": self.mind.stsp.k,
+            "grasps": self.learner.grasps,
+            "selection": "the one net a development learned",
+        }
+        pf.save(os.path.join(self.p.checkpoint_dir, "pf_bal.npz"))
+        self.count("checkpoints")
+
+    def diagnostic_values(self) -> dict[str, str]:
+        if self.learner is None:
+            return {}
+        out = {"learn/grasps": str(self.learner.grasps)}
+        out.update({f"learn/{k}": f"{v:.4f}" for k, v in self.learner.recent.items()})
+        return out
+
+    def destroy_node(self):
+        self.checkpoint()
+        return super().destroy_node()
 
 
 def main(args=None) -> int:

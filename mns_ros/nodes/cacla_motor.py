@@ -22,7 +22,7 @@ from mns_msgs.msg import GraspEvent
 from mns_msgs.srv import PlaceObject, RequestGrasp
 from sensor_msgs.msg import JointState
 
-from ..body import ACTORS, GRASPS, JOINT_NAMES, PERSPECTIVES
+from ..body import ACTORS, GRASPS, JOINT_NAMES
 from ..graph import ACTOR_TOPICS, node
 from ..models.io import ModelFileError
 from ..motor.executive import ExecutivePolicy
@@ -150,9 +150,8 @@ class CaclaMotorNode(MnsNode):
             return f"actor {req.actor}: expected 0 (SELF) or 1 (OTHER)", None
         if req.actor == RequestGrasp.Request.ACTOR_SELF and req.perspective != 0:
             return "the robot sees its own grasps from 0 deg (perspective must be 0 for SELF)", None
-        if req.perspective not in PERSPECTIVES:
-            views = ", ".join(map(str, PERSPECTIVES))
-            return f"perspective {req.perspective}: expected one of {views}", None
+        if not 0 <= req.perspective < 360:
+            return f"perspective {req.perspective}: expected 0..359 deg", None
         actor = ACTORS[req.actor]
         if self.latest_q[actor] is None:
             return NOT_READY.format(

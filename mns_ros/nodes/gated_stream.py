@@ -61,10 +61,15 @@ class GatedStream:
             end_timeout=p.end_timeout,
         )
         self.clock_ns: int | None = None  # the latest simulation time heard on `clock`
+        if not node.streams:  # one subscription each, for all of the node's streams
+            node.subscription(
+                "clock", lambda m: [s._on_clock(m) for s in node.streams], optional=True
+            )
+            node.subscription("mns/grasp_event", lambda m: _fan_out(node, m))
+            node.create_timer(
+                EXPIRE_PERIOD_S, lambda: [s._dispatch(s.gate.expire()) for s in node.streams]
+            )
         node.streams.append(self)
-        node.subscription("clock", self._on_clock, optional=True)
-        node.subscription("mns/grasp_event", self.event)
-        node.create_timer(EXPIRE_PERIOD_S, lambda: self._dispatch(self.gate.expire()))
 
     # --- time ----------------------------------------------------------------------------
     def _on_clock(self, msg) -> None:
@@ -94,7 +99,8 @@ class GatedStream:
 
     # --- events and inputs ---------------------------------------------------------------
     def event(self, msg: GraspEvent) -> None:
-        if self.node.parse(check_event, msg) is None or not self.want(msg):
+        """A checked GraspEvent (see _fan_out)."""
+        if not self.want(msg):
             return
         seq, t = int(msg.sequence_id), stamp_ns(msg.header.stamp)
         if msg.phase == GraspEvent.PHASE_ABANDONED:
@@ -158,3 +164,10 @@ class GatedStream:
                 self.node.count(f"abandoned/{a.cause}")
                 self.node.get_logger().info(f"sequence {a.seq} ended without a final: {a.reason}")
                 self.handler.on_abandon(a)
+
+
+def _fan_out(node: MnsNode, msg: GraspEvent) -> None:
+    """A grasp event to every stream of the node, checked once."""
+    if node.parse(check_event, msg) is not None:
+        for s in node.streams:
+            s.event(msg)

@@ -202,6 +202,7 @@ def make_code(
     stamp: Time,
     activations: np.ndarray | None = None,
     missing: int = 0,
+    perspective: int = 0,
 ) -> SparseCode:
     msg = SparseCode(
         area=area,
@@ -211,6 +212,7 @@ def make_code(
         step=step,
         final=final,
         missing_steps=int(missing),
+        perspective=int(perspective),
     )
     idx = np.sort(np.asarray(active, dtype=np.uint16))
     msg.k = len(idx)

@@ -16,6 +16,8 @@ uint16[] active             # indices of the active (1) units, ascending, each <
 float32[] activations       # optional: per-unit activation (rows*cols values), empty if not sent
 uint32 sequence_id          # the grasp sequence this code belongs to (from its GraspEvent)
 uint32 step                 # 0-based step within the sequence
+uint16 perspective          # the view the code was made from, degrees (F5: 0); the
+                            # sequence's own view except on stsp/views
 bool final                  # true for the sequence response: the code after the last step
 uint32 missing_steps        # final: how many of the sequence's END.steps inputs never came
                             # (0: complete; > 0: made from fewer inputs - not the true code)
