@@ -13,6 +13,8 @@
     substeps: 40                # mj_step calls per control step (40 x 2 ms = 80 ms)
     real_time_factor: 1.0       # simulated s per wall s; 0 = as fast as possible
     start_paused: false         # true: advance only with ~/step
+    lockstep: true              # during a grasp, step once the motor has answered the last state
+    lockstep_timeout: 1.0       # s to wait for that answer before stepping without it
 
 /cacla_motor:
   ros__parameters:

@@ -67,6 +67,7 @@ class Topic:
     qos: str
     content: str
     record: bool = True  # kept by `mns demo --record` (the pictures are recomputable)
+    learning: bool = False  # published only while the areas learn (mns develop)
 
     @property
     def max_bytes(self) -> int | None:
@@ -95,8 +96,11 @@ TOPICS: dict[str, Topic] = {
             SPARSE_CODE,
             "stream",
             "learning: the final STSp codes of the other views of the robot's own grasps",
+            learning=True,
         ),
-        Topic("f5/mirror/views", SPARSE_CODE, "stream", "learning: their mirror codes"),
+        Topic(
+            "f5/mirror/views", SPARSE_CODE, "stream", "learning: their mirror codes", learning=True
+        ),
         Topic("stsa/code", SPARSE_CODE, "stream", "STSa code per step, then the final one"),
         Topic("mns/recognition", RECOGNITION, "events", "grasp type and scores, per step"),
         Topic("f5/activity", IMAGE, "images", "F5 activity picture (mono8)", record=False),
@@ -271,7 +275,7 @@ GRAPH: tuple[NodeSpec, ...] = (
         "arm_sim",
         "arm_sim",
         "MuJoCo scene, one control step = one mj_step batch (80 ms)",
-        inputs=("arm/command", "demonstrator/arm/command"),
+        inputs=("arm/command", "demonstrator/arm/command", "mns/grasp_event"),
         outputs=(
             "clock",
             "joint_states",
@@ -292,6 +296,18 @@ GRAPH: tuple[NodeSpec, ...] = (
                 range=(0.0, 1000.0),
             ),
             Param("start_paused", False, "start paused (advance with ~/step)"),
+            Param(
+                "lockstep",
+                True,
+                "during a grasp, step only once the motor has answered the latest state "
+                "(the live grasp then equals the offline one however loaded the machine)",
+            ),
+            Param(
+                "lockstep_timeout",
+                1.0,
+                "wall s to wait for the motor's answer before stepping without it",
+                range=(0.01, 60.0),
+            ),
         ),
     ),
     NodeSpec(

@@ -23,6 +23,7 @@ STANDARD = (
 def test_mns_msgs_are_all_found():
     names = bag_types.mns_msg_types()
     assert names == [
+        "mns_msgs/msg/Development",
         "mns_msgs/msg/GraspEvent",
         "mns_msgs/msg/Keypoints",
         "mns_msgs/msg/Recognition",

@@ -34,11 +34,13 @@ from helpers import MNS, alive, client_of, diagnostics_until, fast_params, graph
 from mns_ros.body import GRASPS
 from mns_ros.client import CODE_TOPICS, Sequence
 from mns_ros.client.demo import RECORD_TOPICS
+from mns_ros.graph import TOPICS
 from mns_ros.pipeline.plumbing import TINY
 from mns_ros.ros.stamps import stamp_ns as ns
 
 pytestmark = pytest.mark.graph
 RECORDED = {t if t.startswith("/") else "/" + t for t in RECORD_TOPICS}
+LEARNING_ONLY = {"/" + n for n, t in TOPICS.items() if t.learning}  # silent in a demo
 
 # The two ways to replay the visual input (docs/BAGS.md): the keypoints, which the camera
 # projects again, or the retina (/stsp/input) straight into STSp; with the joint states
@@ -168,7 +170,8 @@ def test_the_demo_bag_holds_what_the_demo_saw(demo_recording, mns):
         and meta["message_count"] == doc["message_count"]
     )
     counts = {t["name"]: t["count"] for t in doc["topics"]}
-    assert set(counts) == RECORDED and all(counts.values()), counts
+    assert set(counts) == RECORDED, counts
+    assert all(c for t, c in counts.items() if t not in LEARNING_ONLY), counts
     assert [
         (g["sequence_id"], g["grasp"], g["actor"], g["perspective"], g["steps"], g["complete"])
         for g in doc["grasps"]
@@ -240,6 +243,16 @@ def test_replaying_the_visual_input_reproduces_the_mirror_codes_and_recognitions
         # Playback waits for a subscriber on every played topic; /clock has none in the
         # graph, so it starts when this test subscribes to /clock: once the graph's nodes
         # and the player have matched each other both ways (their /diagnostics say so).
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+
+        clock = []  # subscribed before playing: the nodes' own /clock readers may start it
+        ros_node.create_subscription(
+            Clock,
+            "/clock",
+            lambda m: clock.append(ns(m.clock)),
+            QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
+        )
         log = open(tmp_path / "play.log", "w")
         player = processes(
             MNS,
@@ -254,18 +267,10 @@ def test_replaying_the_visual_input_reproduces_the_mirror_codes_and_recognitions
             stdout=log,
             stderr=subprocess.STDOUT,
         )
+        # A starved node's /diagnostics can lag a short play: once the player has ended
+        # cleanly its matching can no longer be seen, and what it delivered is checked below.
         missing = client.wait_matched([*nodes, "mns_player"], 60)
-        assert not missing, (missing, (tmp_path / "play.log").read_text())
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from rosgraph_msgs.msg import Clock
-
-        clock = []
-        ros_node.create_subscription(
-            Clock,
-            "/clock",
-            lambda m: clock.append(ns(m.clock)),
-            QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
-        )
+        assert not missing or player.poll() == 0, (missing, (tmp_path / "play.log").read_text())
         assert client.poll(lambda: player.poll() is not None, 120), (
             tmp_path / "play.log"
         ).read_text()

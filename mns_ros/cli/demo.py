@@ -104,6 +104,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="with --record: the bag's storage format (default mcap)",
     )
+    p.add_argument(
+        "--imitate",
+        type=int,
+        default=0,
+        metavar="N",
+        help="then the robot imitates N held-out demonstrations per grasp type from "
+        "every perspective (default 0: no imitation section)",
+    )
     p.add_argument("--json", action="store_true", help="print the results as one JSON line last")
     p.add_argument(
         "--figure",
@@ -114,6 +122,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _check_args(args) -> None:
+    if args.imitate < 0:
+        raise CliError(f"--imitate must be >= 0, got {args.imitate}")
     if args.instances < 0:
         raise CliError(f"--instances must be >= 0, got {args.instances}")
     if args.own < 0:
@@ -190,6 +200,7 @@ def run(args: argparse.Namespace) -> int:
         figure=args.figure,
         attach=args.attach,
         namespace=args.namespace,
+        imitate=args.imitate,
     )
     try:
         out = run_demo(opt, say=lambda line: print(line, flush=True))
@@ -210,6 +221,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"\nthe codes as a picture: {out.picture}")
     if out.recorded is not None:
         print(f"\n{out.recorded['line']}")
+    if out.imitation is not None:
+        shares = "  ".join(f"{v}: {s:.2f}" for v, s in out.imitation["imitation"].items())
+        print(f"\nimitation per perspective (grasp shown = grasp performed, and held): {shares}")
     if out.first_mirror_s is not None:
         print(
             f"\nfirst mirror activity {out.first_mirror_s:.1f} s after the demo started; "
@@ -227,6 +241,7 @@ def run(args: argparse.Namespace) -> int:
                     "accuracy": accuracy(out.rows),
                     "first_mirror_s": out.first_mirror_s,
                     "failures": out.failures,
+                    "imitation": out.imitation,
                     "bag": bag,
                 }
             )

@@ -4,7 +4,11 @@ From untrained maps, the robot performs N own grasps; F5, STSp, BAL and STSa lea
 each as it completes; every M grasps the demonstrator performs probe grasps the robot
 only watches, and their recognition from the mirror code is the learning curve. Ends with
 a run directory like any other, a learning-curve PNG and JSON, and the same grasps
-learned offline beside it."""
+learned offline beside it.
+
+``mns develop --replay DEV_RUN --out DIR`` plays a development's bag into fresh learning
+nodes started as it started them and checks that they learn the same weights, bit for
+bit (exit 1 if a model differs)."""
 
 from __future__ import annotations
 
@@ -13,7 +17,7 @@ import json
 import os
 from pathlib import Path
 
-from ..argtypes import positive_int
+from ..argtypes import positive_float, positive_int
 from ._errors import CliError
 
 ORDER = 12
@@ -64,6 +68,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--no-offline", action="store_true", help="skip learning the same grasps offline beside it"
     )
+    p.add_argument(
+        "--replay",
+        metavar="DEV_RUN",
+        help="replay this development run's bag into learning nodes writing into --out, "
+        "and compare their models with its own",
+    )
+    p.add_argument(
+        "--rate",
+        type=positive_float,
+        default=2.0,
+        help="playback rate of --replay (default 2)",
+    )
     p.add_argument("--force", action="store_true", help="replace an existing RUN_DIR")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON line last")
     p.set_defaults(func=run)
@@ -78,6 +94,8 @@ def run(args: argparse.Namespace) -> int:
     from ..pipeline.rundir import RunDir, RunDirError
 
     out = Path(args.out)
+    if args.replay:
+        return replay(args, out)
     if out.exists() and any(out.iterdir()):
         if not args.force:
             raise CliError(f"--out {out}: exists and is not empty (--force replaces it)")
@@ -110,3 +128,28 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result))
     return 0
+
+
+def replay(args: argparse.Namespace, out: Path) -> int:
+    from ..client.demo import DemoError
+    from ..client.develop_replay import replay_development
+
+    dev = Path(args.replay)
+    if out.resolve() == dev.resolve():
+        raise CliError("--out must not be the development run it replays")
+    if out.exists() and any(out.iterdir()):
+        raise CliError(f"--out {out}: exists and is not empty")
+    try:
+        result = replay_development(dev, out, args.rate, say=lambda line: print(line, flush=True))
+    except DemoError as exc:
+        raise CliError(str(exc), code=exc.code) from None
+    for f, same in result["identical"].items():
+        print(f"  {f:<14} {'identical' if same else 'DIFFERS'}")
+    if result["lost"]:
+        print(f"  messages lost on the way: {result['lost']}")
+    same = all(result["identical"].values())
+    verdict = "equal the development's, bit for bit" if same else "differ from the development's"
+    print(f"{result['own_grasps']} own grasps replayed: the models {verdict}")
+    if args.json:
+        print(json.dumps(result))
+    return 0 if same else 1

@@ -19,6 +19,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,8 +36,10 @@ from ..ros.launcher import (
     refuse_second_graph,
     start_and_wait,
 )
-from ..ros.stamps import stamp_ns
 from .client import ClientError, GraspResult, GraspStatus, MnsClient
+from .imitate import imitate
+from .imitate import summary as imitation_summary
+from .plan import DemoGrasp, Live, plan
 
 __all__ = [
     "DemoError",
@@ -65,15 +68,6 @@ class DemoError(RuntimeError):
         self.code = code
 
 
-@dataclass(frozen=True)
-class DemoGrasp:
-    actor: int  # 0 the robot, 1 the demonstrator
-    grasp: int
-    perspective: int
-    placement: tuple | None  # (x, y, size, yaw) in the actor's frame, None for random
-    label: str
-
-
 @dataclass
 class DemoOptions:
     run: RunDir
@@ -87,79 +81,7 @@ class DemoOptions:
     figure: str | None = None
     attach: bool = False
     namespace: str = ""
-
-
-def plan(rd: RunDir, instances: int, own: int = 1) -> list[DemoGrasp]:
-    """The grasps of the demo: the robot's own first (``own`` rounds of one per type,
-    random placements), then the demonstrator's held-out instances (``instances`` per type,
-    0: all), each from every perspective. Placements are the held-out rows' recorded ones
-    (dataset metadata), so the demonstrator repeats grasps the model never trained on."""
-    ds = rd.dataset()
-    _, test = rd.split()
-    placements = ds.meta.get("placements") or []
-    out = [DemoGrasp(0, g, 0, None, "own") for _ in range(own) for g in range(len(GRASPS))]
-    chosen = []
-    for g in range(len(GRASPS)):
-        rows = [int(r) for r in test if ds.grasp[r] == g]
-        chosen += rows[:instances] if instances else rows
-    for r in chosen:
-        pl = placements[r] if r < len(placements) else None
-        placement = (pl["xy"][0], pl["xy"][1], pl["size"], pl["yaw"]) if pl else None
-        for p in PERSPECTIVES:
-            out.append(DemoGrasp(1, int(ds.grasp[r]), p, placement, f"held-out #{r}"))
-    return out
-
-
-class Live:
-    """One grasp's live line: the step, the mirror code's overlap with the true motor
-    code, the recognised type (redrawn in place on a terminal)."""
-
-    def __init__(self, client: MnsClient, mind, tty: bool, out=sys.stdout):
-        self.client, self.mind, self.tty, self.out = client, mind, tty, out
-        self.seq = None
-        self.head = ""
-        self.steps: dict[int, int] = {}  # step -> overlap
-        self.last = ""
-
-    def begin(self, seq: int, head: str) -> None:
-        self.seq, self.head, self.steps = seq, head, {}
-
-    def true_code(self, s, upto_ns: int | None = None) -> list[int] | None:
-        """The F5 code of the acting arm's own movement up to ``upto_ns`` (the whole
-        sequence by default): the robot's F5 node for its own grasps, the run's F5 map
-        (the same AreaCoder) on the demonstrator's joint states for observed ones."""
-        if s.actor == 0 and upto_ns is None:
-            f = s.final("f5")
-            return None if f is None else list(f.active)
-        motor = self.client.motor_sequence(s, upto_ns)
-        if len(motor) == 0:
-            return None
-        return self.mind.f5.encode(self.mind.encoding.motor(motor)).tolist()
-
-    def on_message(self, kind: str, msg) -> None:
-        if self.seq is None or getattr(msg, "sequence_id", None) != self.seq:
-            return
-        s = self.client.sequences.get(self.seq)
-        if s is None or s.start is None or kind != "mirror" or msg.final:
-            return
-        true = self.true_code(s, stamp_ns(msg.header.stamp))
-        overlap = len(set(msg.active) & set(true)) if true else 0
-        self.steps[msg.step] = overlap
-        if self.tty:
-            rec = [r for r in s.recognitions if r.source == "mirror" and not r.final]
-            name = GRASPS[rec[-1].grasp] if rec else "-"
-            line = (
-                f"{self.head}  step {msg.step + 1:>2}  overlap {overlap:>2}/{len(msg.active)}  "
-                f"recognised {name}"
-            )
-            self.out.write("\r" + line.ljust(len(self.last)))
-            self.out.flush()
-            self.last = line
-
-    def clear(self) -> None:
-        if self.tty and self.last:
-            self.out.write("\r" + " " * len(self.last) + "\r")
-        self.last = ""
+    imitate: int = 0  # held-out instances per grasp type the robot imitates (0: none)
 
 
 def _head(g: DemoGrasp) -> str:
@@ -339,6 +261,51 @@ def figure(rows: list[dict], path: str) -> None:
     plt.close(fig)
 
 
+@contextmanager
+def graph_session(
+    rd: RunDir,
+    attach: bool = False,
+    namespace: str = "",
+    rate: float = 2.0,
+    log_dir: str | None = None,
+    overrides: dict | None = None,
+):
+    """A client of a graph that is up and matched: one started here with the run ``rd``
+    (stopped when the block ends) or, with ``attach``, the one already running in
+    ``namespace``. Yields (client, the GraphProcesses or None). DemoError when the graph
+    cannot be brought up or matched."""
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")  # never the LAN
+    graph = None
+    if not attach:
+        over = {"arm_sim": {"real_time_factor": float(rate)}}
+        for name, values in (overrides or {}).items():
+            over[name] = {**over.get(name, {}), **values}
+        graph = GraphProcesses(
+            GRAPH,
+            log_dir or default_log_dir("mns_demo"),
+            default_params_file(),
+            over,
+            run_dir=str(rd.path),
+            namespace=namespace,
+        )
+    try:
+        with MnsClient(namespace, joint_names=rd.encoding().joint_names) as client:
+            if graph is not None:
+                try:
+                    refuse_second_graph(client.node, GRAPH, namespace)
+                    start_and_wait(graph, client.node, 90.0)
+                except GraphStartError as exc:
+                    raise DemoError(str(exc)) from None
+            try:
+                client.wait_ready(60)  # both ways: no START or code missed
+            except ClientError as exc:
+                raise DemoError(str(exc)) from None
+            yield client, graph
+    finally:
+        if graph is not None:
+            graph.stop()
+
+
 @dataclass
 class DemoOutcome:
     rows: list[dict] = field(default_factory=list)
@@ -349,6 +316,8 @@ class DemoOutcome:
     interrupted: bool = False
     log_dir: str = ""
     picture: str | None = None
+    recording: BackgroundRecording | None = None
+    imitation: dict | None = None
 
 
 def run_demo(opt: DemoOptions, say: Callable[[str], None] = print) -> DemoOutcome:
@@ -360,17 +329,6 @@ def run_demo(opt: DemoOptions, say: Callable[[str], None] = print) -> DemoOutcom
     mind = rd.mind()
     grasps = plan(rd, opt.instances, opt.own)
     out = DemoOutcome(log_dir=opt.log_dir or default_log_dir("mns_demo"))
-    graph = None
-    if not opt.attach:
-        overrides = {"arm_sim": {"real_time_factor": float(opt.rate)}}
-        graph = GraphProcesses(
-            GRAPH,
-            out.log_dir,
-            default_params_file(),
-            overrides,
-            run_dir=str(rd.path),
-            namespace=opt.namespace,
-        )
     where = f" in namespace /{opt.namespace}" if opt.namespace else ""
     logs = "attached to a running graph" if opt.attach else f"node logs in {out.log_dir}"
     say(
@@ -378,60 +336,16 @@ def run_demo(opt: DemoOptions, say: Callable[[str], None] = print) -> DemoOutcom
         f"{rd.dataset().meta.get('source', '?')}); ROS_DOMAIN_ID "
         f"{os.environ.get('ROS_DOMAIN_ID', '0')}{where}; {logs}"
     )
-    recording = None
+    session = graph_session(rd, opt.attach, opt.namespace, opt.rate, out.log_dir)
     try:
-        with MnsClient(opt.namespace, joint_names=mind.encoding.joint_names) as client:
-            if graph is not None:
-                try:
-                    refuse_second_graph(client.node, GRAPH, opt.namespace)
-                    start_and_wait(graph, client.node, 90.0)
-                except GraphStartError as exc:
-                    raise DemoError(str(exc)) from None
+        with session as (client, graph):
             try:
-                client.wait_ready(60)  # both ways: no START or code missed
-            except ClientError as exc:
-                raise DemoError(str(exc)) from None
-            nodes = "the running graph" if graph is None else f"{len(graph.children)} nodes"
-            say(
-                f"graph up after {time.monotonic() - t_start:.1f} s: {nodes}; {len(grasps)} "
-                f"grasps" + ("" if opt.attach else f" at {opt.rate:g}x real time")
-            )
-            if opt.record:
-                recording = _start_recording(opt, client, rd, say)
-            live = Live(client, mind, sys.stdout.isatty())
-            client.on_message = live.on_message
-            section = None
-            for g in grasps:
-                if section != g.actor:
-                    section = g.actor
-                    say(
-                        "\nthe robot grasps by itself (F5 from its own movement, STSp from its "
-                        "own view):"
-                        if g.actor == 0
-                        else "\nthe demonstrator grasps; the robot only watches (held-out "
-                        "instances):"
-                    )
-                row, failure = one_grasp(client, live, g, opt.timeout, say)
-                if row is not None:
-                    out.rows.append(row)
-                    say(_head(g) + _line(row))
-                if failure is not None:
-                    out.failures.append(failure)
-                dead = graph.dead() if graph is not None else []
-                if dead:
-                    out.failures.append(
-                        f"node {dead[0].spec.name} exited (log: {dead[0].log_path})"
-                    )
-                    break
-            if client.first_mirror_wall is not None:
-                out.first_mirror_s = client.first_mirror_wall - t_start
+                _perform(opt, client, graph, rd, mind, grasps, out, say, t_start)
+            finally:
+                if out.recording is not None:  # before the nodes go: their shutdown is not
+                    out.recorded = _finish_recording(out.recording, out.failures)  # the demo
     except KeyboardInterrupt:
         out.interrupted = True
-    finally:
-        if recording is not None:  # before the nodes go: their shutdown is not the demo
-            out.recorded = _finish_recording(recording, out.failures)
-        if graph is not None:
-            graph.stop()
     out.seconds = time.monotonic() - t_start
     if out.rows and not out.interrupted:
         out.picture = opt.figure or os.path.join(out.log_dir, "mirror_codes.png")
@@ -442,6 +356,48 @@ def run_demo(opt: DemoOptions, say: Callable[[str], None] = print) -> DemoOutcom
             say(f"\n(no picture: {exc})")
             out.picture = None
     return out
+
+
+def _perform(opt, client, graph, rd, mind, grasps, out, say, t_start) -> None:
+    """The demo's grasps, then (``opt.imitate``) its imitation section."""
+    nodes = "the running graph" if graph is None else f"{len(graph.children)} nodes"
+    say(
+        f"graph up after {time.monotonic() - t_start:.1f} s: {nodes}; {len(grasps)} "
+        f"grasps" + ("" if opt.attach else f" at {opt.rate:g}x real time")
+    )
+    if opt.record:
+        out.recording = _start_recording(opt, client, rd, say)
+    live = Live(client, mind, sys.stdout.isatty())
+    client.on_message = live.on_message
+    section = None
+    for g in grasps:
+        if section != g.actor:
+            section = g.actor
+            say(
+                "\nthe robot grasps by itself (F5 from its own movement, STSp from its own view):"
+                if g.actor == 0
+                else "\nthe demonstrator grasps; the robot only watches (held-out instances):"
+            )
+        row, failure = one_grasp(client, live, g, opt.timeout, say)
+        if row is not None:
+            out.rows.append(row)
+            say(_head(g) + _line(row))
+        if failure is not None:
+            out.failures.append(failure)
+        dead = graph.dead() if graph is not None else []
+        if dead:
+            out.failures.append(f"node {dead[0].spec.name} exited (log: {dead[0].log_path})")
+            break
+    if client.first_mirror_wall is not None:
+        out.first_mirror_s = client.first_mirror_wall - t_start
+    if opt.imitate:
+        say(
+            "\nthe robot imitates what it sees (grasp type from its mirror code, then its own "
+            "grasp):"
+        )
+        out.imitation = imitation_summary(
+            imitate(client, rd, opt.imitate, timeout=opt.timeout, say=say)
+        )
 
 
 def _start_recording(opt: DemoOptions, client: MnsClient, rd: RunDir, say) -> BackgroundRecording:

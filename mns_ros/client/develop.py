@@ -45,9 +45,10 @@ from ..pipeline.rundir import CURVES_KIND, CURVES_VERSION, FILES, FORMAT_VERSION
 from ..pipeline.train import train_run
 from ..ros.launcher import GraphProcesses, GraphStartError, default_log_dir, start_and_wait
 from .client import ClientError, MnsClient
-from .demo import DemoError, plan
+from .demo import DemoError
+from .plan import plan
 
-__all__ = ["DevelopOptions", "develop", "INTERMEDIATE"]
+__all__ = ["INTERMEDIATE", "LEARNING_NODES", "DevelopOptions", "develop", "learning_params"]
 
 INTERMEDIATE = (45, 135, 225, 315)
 LEARNING_NODES = ("f5", "stsp", "bal_pf", "stsa")
@@ -75,16 +76,21 @@ class Probe:
     sequences: list = field(default_factory=list)  # (perspective, grasp, visual (T, 40))
 
 
-def _overrides(opt: DevelopOptions) -> dict[str, dict]:
+def learning_params(opt: DevelopOptions) -> dict[str, dict]:
+    """The learning nodes' parameters (develop.json keeps them: a replay of the bag into
+    nodes started with them learns the same weights)."""
     learn = {
         "learning": True,
         "from_scratch": True,
         "develop_grasps": opt.grasps,
-        "checkpoint_dir": str(opt.out),
         "checkpoint_every": opt.probe_every,
     }
-    out = {n: dict(learn, seed=opt.seed + i) for i, n in enumerate(LEARNING_NODES)}
-    out["arm_sim"] = {"real_time_factor": 0.0}  # free-running
+    return {n: dict(learn, seed=opt.seed + i) for i, n in enumerate(LEARNING_NODES)}
+
+
+def _overrides(opt: DevelopOptions) -> dict[str, dict]:
+    out = {n: dict(p, checkpoint_dir=str(opt.out)) for n, p in learning_params(opt).items()}
+    out["arm_sim"] = {"real_time_factor": 0.0}  # in lockstep: as fast as the motor goes
     out["cacla_motor"] = {"home_steps": 6, "hold": 0.0, "seed": opt.seed}
     return out
 
@@ -171,7 +177,9 @@ def develop(opt: DevelopOptions, say: Callable[[str], None] = print) -> dict:
         "curve": [{"grasps": p.grasps, "recognition": p.recognition} for p in curve],
         "final": curve[-1].recognition if curve else {},
         "run": str(rd.path),
-        "bag": bag,
+        "bag": os.path.abspath(bag),
+        "base_run": str(opt.base.path),
+        "learning": learning_params(opt),
     }
     if opt.offline:
         say("the same grasps offline (mns train --from-bag, the quick profile) ...")

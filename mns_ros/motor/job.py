@@ -13,7 +13,13 @@ Phases, one per joint state of the acting arm:
    stamped with s_1, END with the last state s_n and ``steps`` = n: the sequence is the
    states s_1..s_n, exactly the rows a dataset records (mns_ros.motor.episode.run_grasp);
 6. ``hold``: the object is held for ``hold`` s and the grasp judged (lifted >= 5 cm and
-   held >= 1 s): RESULT with the success, stamped as END.
+   held >= 1 s) as the offline episode judges it: on the object's poses stamped after
+   END, each one matched to its own state's time (a pose arrives after the joint state of
+   the same step, so judging by the latest pose per state would lag one step behind):
+   RESULT with the success, stamped as END. Without poses it is judged on what came
+   after ``hold`` + HOLD_GRACE s of simulated time.
+Every state of the acting arm is answered with a :class:`Command` (the targets held
+outside ``run``), so a simulator in lockstep can wait for each answer.
 A state stamped before the previous one means the simulator was reset: abandoned.
 """
 
@@ -30,7 +36,7 @@ from .executive import ExecutivePolicy, ObjectInfo
 __all__ = ["Abandon", "Command", "Event", "GraspJob", "JobConfig", "Place"]
 
 NS = 1_000_000_000
-MAX_HOLD_STEPS = 10_000
+HOLD_GRACE = 0.5  # s of simulated time the hold waits for late poses
 
 
 @dataclass(frozen=True)
@@ -76,10 +82,11 @@ class Abandon:
 
 
 class GraspJob:
-    """``state(q, t, pose, now)`` per joint state of the acting arm returns the actions it
-    calls for; ``placed(sim_time_ns, now)`` or ``place_failed(why)`` report the simulator's
-    answer to a :class:`Place`. ``pose`` is the latest object pose (stamp ns, position,
-    yaw) in the actor's frame, or None; ``now`` a monotonic wall clock in seconds."""
+    """``state(q, t, pose, now)`` per joint state of the acting arm and
+    ``object_pose(pose)`` per pose of its object return the actions they call for;
+    ``placed(sim_time_ns, now)`` or ``place_failed(why)`` report the simulator's answer to
+    a :class:`Place`. ``pose`` is the latest object pose (stamp ns, position, yaw) in the
+    actor's frame, or None; ``now`` a monotonic wall clock in seconds."""
 
     def __init__(
         self,
@@ -108,11 +115,13 @@ class GraspJob:
         self.placed_ns = -1
         self.rest_z = 0.0
         self.held = 0.0
+        self.held_t = 0  # stamp of the latest pose the hold counted
         self.last_t = -1
         self.start_t = 0
         self.end_t = 0
         self.success: bool | None = None
         self.abandoned: str | None = None
+        self.target = np.array(HOME)  # the targets held outside the run phase
 
     @property
     def done(self) -> bool:
@@ -136,9 +145,14 @@ class GraspJob:
     def state(self, q: np.ndarray, t: int, pose, now: float) -> list:
         if self.done:
             return []
+        actions = self._step(q, t, pose, now)
+        if not self.done and not any(isinstance(a, Command) for a in actions):
+            actions.append(Command(self.target, t))
+        return actions
+
+    def _step(self, q: np.ndarray, t: int, pose, now: float) -> list:
         if t < self.last_t:
             return self._abandon("the simulator was reset")
-        dt = (t - self.last_t) / NS if self.last_t >= 0 else 0.0
         self.last_t = t
         self.k += 1
         c = self.config
@@ -164,10 +178,22 @@ class GraspJob:
         elif self.phase == "run":
             return self._run(q, t)
         elif self.phase == "hold":
-            height = (pose[1][2] - self.rest_z) if pose is not None else 0.0
-            self.held = self.held + dt if height >= LIFT_MIN else 0.0
-            if self.k * dt >= c.hold - 1e-9 or self.k >= MAX_HOLD_STEPS:
+            if (t - self.end_t) / NS >= c.hold + HOLD_GRACE:
                 return self._finish(self.held >= HOLD_MIN - 1e-9)
+        return []
+
+    def object_pose(self, pose) -> list:
+        """One object pose (stamp ns, position, yaw) of the acting arm's object: during
+        the hold each new one counts ``held`` on, and the last one due judges the grasp."""
+        if self.phase != "hold" or pose[0] <= self.held_t:
+            return []
+        t = pose[0]
+        dt = (t - self.held_t) / NS
+        self.held_t = t
+        height = pose[1][2] - self.rest_z
+        self.held = self.held + dt if height >= LIFT_MIN else 0.0
+        if (t - self.end_t) / NS >= self.config.hold - 1e-9:
+            return self._finish(self.held >= HOLD_MIN - 1e-9)
         return []
 
     def _begin(self, q, t, pose, now) -> list:
@@ -186,6 +212,7 @@ class GraspJob:
             return self._abandon("the policy was done before its first step")
         self.rest_z = float(position[2])
         self._enter("run", now)
+        self.target = cmd
         return [Command(cmd, t)]
 
     def _run(self, q, t) -> list:
@@ -196,10 +223,11 @@ class GraspJob:
             out.append(Event("start", t, 0))
         cmd = self.policy.step(q)
         if not self.policy.done:
+            self.target = cmd
             return out + [Command(cmd, t)]
         out.append(Event("end", t, self.n))
         self.end_t = t
-        self.phase, self.k = "hold", 0
+        self.phase, self.k, self.held_t = "hold", 0, t
         if self.config.hold == 0.0:
             out += self._finish(False)
         return out

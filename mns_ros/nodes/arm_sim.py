@@ -7,7 +7,10 @@ held. After each step the node publishes, all stamped with the simulation time:
 pose on ``arm/object_pose``, and with the demonstrator the same for the other agent on
 ``demonstrator/joint_states``, ``arm/keypoints`` (actor OTHER, with the perspective it
 stands at) and ``demonstrator/object_pose``. Position targets come by joint name on
-``arm/command`` and ``demonstrator/arm/command``.
+``arm/command`` and ``demonstrator/arm/command``. With ``lockstep`` the scene waits,
+during a grasp, for the motor's answer to each state before the next step
+(:class:`mns_ros.sim.lockstep.Lockstep`); a grasp's RESULT or ABANDONED ends the wait, as
+does ``lockstep_timeout`` without an answer (counted, warned).
 
 Services: ``~/reset`` (std_srvs/Trigger: the scene and the clock back to zero, both arms
 at home), ``~/pause`` (std_srvs/SetBool), ``~/step`` (mns_msgs/StepSim, while paused),
@@ -23,7 +26,7 @@ from collections import deque
 import mujoco
 import numpy as np
 from geometry_msgs.msg import Point, PoseStamped
-from mns_msgs.msg import Keypoints
+from mns_msgs.msg import GraspEvent, Keypoints
 from mns_msgs.srv import PlaceObject, StepSim
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -31,8 +34,9 @@ from std_srvs.srv import SetBool, Trigger
 
 from ..body import ACTORS, GRASPS, HOME
 from ..graph import node
-from ..ros.stamps import seconds_to_ns, time_msg
+from ..ros.stamps import seconds_to_ns, stamp_ns, time_msg
 from ..sim.arm import ArmSim
+from ..sim.lockstep import Lockstep
 from ..sim.tasks import SIZE_RANGES, WORKSPACE_X, WORKSPACE_Y
 from .messages import command_targets
 from .node import MnsNode, run
@@ -61,12 +65,18 @@ class ArmSimNode(MnsNode):
             self.subscription(
                 f"{TOPIC_PREFIX[a]}arm/command", lambda m, a=a: self._on_command(a, m)
             )
+        self.lock = Lockstep() if self.p.lockstep else None
+        if self.lock is not None:
+            self.subscription("mns/grasp_event", self._on_grasp_event, optional=True)
         self.create_service(Trigger, "~/reset", self._reset)
         self.create_service(SetBool, "~/pause", self._pause)
         self.create_service(StepSim, "~/step", self._step_service)
         self.create_service(PlaceObject, "~/place_object", self._place)
         rtf = self.p.real_time_factor
-        self.create_timer(self.sim.control_dt / rtf if rtf > 0 else 1e-4, self._tick)
+        self.timer = self.create_timer(self.sim.control_dt / rtf if rtf > 0 else 1e-4, self._tick)
+        # while the motor owes an answer the step timer sleeps; this one ends the wait
+        self.wait_timer = self.create_timer(self.p.lockstep_timeout, self._waited_too_long)
+        self.wait_timer.cancel()
         self._rate = deque(maxlen=50)  # (wall, sim) of recent steps
         self._publish_state()
         self.get_logger().info(
@@ -78,8 +88,43 @@ class ArmSimNode(MnsNode):
 
     # --- the loop ------------------------------------------------------------------------
     def _tick(self) -> None:
-        if not self.paused:
-            self._advance()
+        if self.paused:
+            return
+        if self.lock is not None and not self.lock.ready(self._state_ns()):
+            self.count("lockstep_waits")
+            self.timer.cancel()
+            self.wait_timer.reset()
+            return
+        self._advance()
+
+    def _state_ns(self) -> int:
+        return seconds_to_ns(self.sim.time)
+
+    def _resume(self) -> None:
+        """Step again once the wait for the motor is over."""
+        if self.timer.is_canceled() and self.lock.ready(self._state_ns()):
+            self.wait_timer.cancel()
+            self.timer.reset()
+            if not self.paused:
+                self._advance()
+
+    def _waited_too_long(self) -> None:
+        self.wait_timer.cancel()
+        late = self.lock.give_up(self._state_ns())
+        if late:
+            self.count("lockstep_timeouts")
+            self.get_logger().warning(
+                f"no command for {', '.join(late)} within {self.p.lockstep_timeout:g} s "
+                f"of the state at {self.sim.time:.2f} s; stepping without it",
+                throttle_duration_sec=10.0,
+            )
+        self.timer.reset()
+
+    def _on_grasp_event(self, msg: GraspEvent) -> None:
+        if msg.phase in (GraspEvent.PHASE_RESULT, GraspEvent.PHASE_ABANDONED):
+            if msg.actor < len(ACTORS):
+                self.lock.release(ACTORS[msg.actor], self._state_ns())
+                self._resume()
 
     def _advance(self) -> None:
         self.sim.step()
@@ -125,6 +170,8 @@ class ArmSimNode(MnsNode):
 
     def diagnostic_values(self) -> dict[str, str]:
         out = {"sim_time_s": f"{self.sim.time:.3f}", "paused": str(self.paused).lower()}
+        if self.lock is not None:
+            out["lockstep/engaged"] = ",".join(sorted(self.lock.engaged)) or "-"
         if len(self._rate) >= 2:
             (w0, s0), (w1, s1) = self._rate[0], self._rate[-1]
             if w1 > w0 and time.monotonic() - w1 < 1.0:
@@ -138,11 +185,17 @@ class ArmSimNode(MnsNode):
             return
         self.sim.set_targets(q, actor)
         self.count(f"commands_{actor}")
+        if self.lock is not None:
+            self.lock.command(actor, stamp_ns(msg.header.stamp))
+            self._resume()
 
     # --- services ------------------------------------------------------------------------
     def _reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.sim.reset(self.home)
         self._rate.clear()
+        if self.lock is not None:
+            self.lock.reset()
+            self._resume()
         self._publish_state()
         self.count("resets")
         response.success, response.message = True, "scene and clock reset to 0; arms at home"

@@ -178,6 +178,9 @@ class CaclaMotorNode(MnsNode):
             self.drop(cause, f"{ACTOR_TOPICS[actor]['object']} {pose}")
             return
         self.pose[actor] = pose
+        job = self.job
+        if job is not None and job.actor == actor:
+            self._do(job, job.object_pose(pose))
 
     def _on_joints(self, actor: str, msg: JointState) -> None:
         q = self.parse(joint_positions, msg, self.names)
