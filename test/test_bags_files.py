@@ -452,3 +452,15 @@ def test_sequence_gaps_count_what_each_publisher_sent_and_never_came():
     gaps.see("/clock", None, 5)  # a middleware without numbers: nothing counted
     gaps.see("/clock", a, None)
     assert gaps.lost == {"/joint_states": 3, "/f5/code": 2}
+
+
+def test_a_player_waits_for_the_nodes_that_read_each_played_topic_under_any_namespace():
+    from mns_ros.bags.player import subscribers_of
+
+    played = ["/mns/grasp_event", "/robot1/arm/keypoints", "/joint_states", "/clock"]
+    assert subscribers_of(played, ["camera", "stsp", "f5"]) == {
+        "/mns/grasp_event": {"camera", "stsp", "f5"},
+        "/robot1/arm/keypoints": {"camera"},
+        "/joint_states": {"f5"},
+        "/clock": {"camera", "stsp", "f5"},
+    }

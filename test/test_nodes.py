@@ -98,6 +98,7 @@ def test_graph_commands_reject_bad_invocations_in_one_line(mns, tmp_path):
         (("demo", "--instances", "-1"), "--instances must be >= 0"),
         (("demo", "--run", str(tmp_path / "none")), "not a run directory"),
         (("bench", "graph", "--samples", "3"), "--samples must be >= 10"),
+        (("play", str(tmp_path), "--wait-for-nodes", "v1"), "unknown node 'v1'"),
     ]:
         out = mns(*args)
         assert out.returncode == 2 and out.stderr.count("\n") == 1 and says in out.stderr, (

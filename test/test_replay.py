@@ -263,7 +263,8 @@ def test_replaying_the_visual_input_reproduces_the_mirror_codes_and_recognitions
             "/clock",
             "--rate",
             rate,
-            "--wait-for-subscribers",
+            "--wait-for-nodes",
+            *nodes,
             stdout=log,
             stderr=subprocess.STDOUT,
         )

@@ -21,6 +21,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
+from ..graph import node as graph_node
 from ..ros.diagnostics import match_values, status_array
 from .qos import playback_profile
 from .reader import Bag, BagError, message_classes
@@ -75,6 +76,7 @@ class Player:
         if clock_hz is not None and not clock_hz > 0:
             raise ValueError(f"clock rate must be > 0 Hz, got {clock_hz}")
         self.node, self.bag, self.rate, self.loop, self.clock_hz = node, bag, rate, loop, clock_hz
+        self.expect: dict[str, set[str]] = {}
         selected = bag.select(topics)
         if clock_hz is not None and topics is None:
             selected = [t for t in selected if t != CLOCK_TOPIC]
@@ -97,8 +99,15 @@ class Player:
             )
 
     def subscribers_missing(self) -> list[str]:
-        """Played topics that no subscriber has matched yet."""
-        return [t for t, p in self.publishers.items() if p.get_subscription_count() == 0]
+        """Played topics that no subscriber has matched yet, or that a node of
+        :attr:`expect` (topic -> node names) does not subscribe to yet, as discovery shows."""
+        out = [t for t, p in self.publishers.items() if p.get_subscription_count() == 0]
+        for t, names in self.expect.items():
+            if t in self.publishers and t not in out:
+                seen = {i.node_name for i in self.node.get_subscriptions_info_by_topic(t)}
+                if not names <= seen:
+                    out.append(f"{t} (waiting for {', '.join(sorted(names - seen))})")
+        return out
 
     def status(self, state: str):
         """A DiagnosticArray with this player's matches, keyed as the graph's nodes key
@@ -177,6 +186,7 @@ def play(
     loop: bool = False,
     clock_hz: float | None = None,
     wait_for_subscribers: bool = False,
+    wait_for_nodes: Sequence[str] = (),
     should_stop: Callable[[], bool] = lambda: False,
     log: Callable[[str], None] = print,
 ) -> PlayStats:
@@ -189,7 +199,8 @@ def play(
     try:
         node = rclpy.create_node("mns_player", context=context)
         player = Player(node, bag, topics, rate, loop, clock_hz)
-        if wait_for_subscribers:
+        player.expect = subscribers_of(player.topics, wait_for_nodes)
+        if wait_for_subscribers or wait_for_nodes:
             _wait_for_subscribers(player, context, should_stop, log)
         stats = player.play(should_stop)
         player.wait_for_acks(0.5 if should_stop() else 5.0)
@@ -198,6 +209,21 @@ def play(
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def subscribers_of(topics: Sequence[str], nodes: Sequence[str]) -> dict[str, set[str]]:
+    """Which of the graph's ``nodes`` subscribe to each played topic, by the graph's
+    declaration (under any namespace). ValueError for a node the graph does not have."""
+    specs = [graph_node(n) for n in nodes]
+    return {
+        t: names
+        for t in topics
+        if (
+            names := {
+                s.name for s in specs if any(t == f"/{i}" or t.endswith(f"/{i}") for i in s.inputs)
+            }
+        )
+    }
 
 
 def _wait_for_subscribers(

@@ -50,13 +50,27 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="start only when every played topic has a subscriber",
     )
+    p.add_argument(
+        "--wait-for-nodes",
+        nargs="+",
+        default=[],
+        metavar="NODE",
+        help="start only when each of these graph nodes subscribes to every played topic "
+        "it reads (by the graph's declaration) and has matched the player",
+    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..bags.player import play
     from ..bags.reader import BagError, open_bag
+    from ..graph import node
 
+    for name in args.wait_for_nodes:
+        try:
+            node(name)
+        except ValueError as exc:
+            raise CliError(f"--wait-for-nodes: {exc}") from None
     stop = threading.Event()
     previous = {
         sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)
@@ -80,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
             loop=args.loop,
             clock_hz=args.clock,
             wait_for_subscribers=args.wait_for_subscribers,
+            wait_for_nodes=args.wait_for_nodes,
             should_stop=stop.is_set,
             log=log,
         )

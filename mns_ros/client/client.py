@@ -48,6 +48,7 @@ __all__ = ["ClientError", "GraspResult", "GraspStatus", "MnsClient", "actor_of"]
 
 NOT_READY_RETRY_S = 0.1  # between requests a just-started motor node refused
 POLL_S = 0.02
+MAX_SEQUENCE_JOINTS = 20_000  # joint states kept with one sequence (a grasp has ~40-400)
 ACTOR_NAMES = {"self": 0, "robot": 0, "other": 1, "demonstrator": 1}
 
 
@@ -137,6 +138,7 @@ class MnsClient:
         self.first_mirror_wall: float | None = None
         self.on_message: Callable[[str, object], None] | None = None
         self._joints = {0: deque(maxlen=4000), 1: deque(maxlen=4000)}  # actor -> (stamp, q)
+        self._open: dict[int, Sequence] = {}  # actor -> its sequence collecting joints
         self.subscriptions: dict[str, object] = {}
         self.gaps = SequenceGaps()  # gaps.lost: topic -> messages that never reached us
         events, stream = watcher(EVENTS), watcher(STREAM)  # the graph's profiles, deeper
@@ -184,6 +186,18 @@ class MnsClient:
         """The graph's node names as /diagnostics names them (``robot1/f5``)."""
         names = [s.name for s in GRAPH] if names is None else list(names)
         return [f"{self.namespace}/{n}" if self.namespace else n for n in names]
+
+    def lost(self, names: Iterable[str] | None = None) -> dict[str, int]:
+        """Messages the nodes (per their /diagnostics) and this client counted lost on the
+        way from their publishers: ``NODE/TOPIC`` (``client/TOPIC``) -> count, nonzero only."""
+        out = {
+            f"{n}{k[4:]}": int(v)
+            for n in self.node_names(names)
+            for k, v in self.diagnostics.get(n, {}).items()
+            if k.startswith("lost/") and int(v)
+        }
+        out.update({f"client{t}": n for t, n in self.gaps.lost.items() if n})
+        return out
 
     # --- waiting -------------------------------------------------------------------------
     def spin(self, seconds: float) -> None:
@@ -393,7 +407,7 @@ class MnsClient:
         joint states stamped within [START, END] (or [START, upto_ns])."""
         t0 = stamp_ns(s.start.header.stamp)
         t1 = upto_ns if upto_ns is not None else stamp_ns(s.end.header.stamp)
-        return np.array([q for t, q in self._joints[s.actor] if t0 <= t <= t1])
+        return np.array([q for t, q in s.joints if t0 <= t <= t1])
 
     # --- collection ----------------------------------------------------------------------
     def _subscribe(self, msg_type, topic: str, callback, qos) -> None:
@@ -420,6 +434,10 @@ class MnsClient:
             phase = {msg.PHASE_START: "start", msg.PHASE_END: "end"}.get(msg.phase, "result")
             setattr(s, phase, msg)
             s.wall[phase] = time.monotonic()
+            if phase == "start":  # the actor's joints are kept with the sequence from here
+                t0 = stamp_ns(msg.header.stamp)
+                s.joints = [(t, q) for t, q in self._joints[s.actor] if t >= t0]
+                self._open[s.actor] = s
         self._notify("event", msg)
 
     def _on_joints(self, actor: int, msg) -> None:
@@ -428,7 +446,14 @@ class MnsClient:
             q = np.array([msg.position[index[n]] for n in self.joint_names])
         except (KeyError, IndexError):
             return
-        self._joints[actor].append((stamp_ns(msg.header.stamp), q))
+        t = stamp_ns(msg.header.stamp)
+        self._joints[actor].append((t, q))
+        s = self._open.get(actor)  # an idle free-running simulator soon overwrites the ring
+        if s is not None:
+            if s.end is not None and t > stamp_ns(s.end.header.stamp):
+                del self._open[actor]
+            elif len(s.joints) < MAX_SEQUENCE_JOINTS:
+                s.joints.append((t, q))
 
     def _on_log(self, msg) -> None:
         """cacla_motor logs a grasp it gives up as a warning (its ABANDONED form): the

@@ -341,6 +341,12 @@ def run_demo(opt: DemoOptions, say: Callable[[str], None] = print) -> DemoOutcom
         with session as (client, graph):
             try:
                 _perform(opt, client, graph, rd, mind, grasps, out, say, t_start)
+            except Exception:
+                if client.node.context.ok():
+                    raise
+                # Ctrl-C or SIGTERM shut rclpy down under a call in flight (which then fails
+                # as whatever it was doing, e.g. a pybind11 conversion): an interruption
+                raise KeyboardInterrupt from None
             finally:
                 if out.recording is not None:  # before the nodes go: their shutdown is not
                     out.recorded = _finish_recording(out.recording, out.failures)  # the demo

@@ -143,6 +143,7 @@ def develop(opt: DevelopOptions, say: Callable[[str], None] = print) -> dict:
             bar = _bar(opt.grasps)
             for i in range(opt.grasps):
                 if i % opt.probe_every == 0 and i > 0:
+                    _wait_learned(client, len(own), say)  # probes see the models as of now
                     curve.append(_probe_round(client, probes, i, say, opt))
                 r = client.grasp(
                     GRASPS[i % len(GRASPS)],
@@ -156,7 +157,19 @@ def develop(opt: DevelopOptions, say: Callable[[str], None] = print) -> dict:
                 state = _state(client, i + 1, opt, t0, curve)
                 progress.publish(_development_msg(state))
                 _show(bar, state, say)
-            client.poll(lambda: _learned_all(client, opt.grasps), 30)
+            learned = _wait_learned(client, len(own), say)
+            lost = client.lost()
+            learn_ms = {
+                name: float(client.diagnostics.get(full, {}).get("time/learn_ms_max", "nan"))
+                for name, full in zip(
+                    LEARNING_NODES, client.node_names(LEARNING_NODES), strict=True
+                )
+            }
+            say(
+                "longest learning step: "
+                + ", ".join(f"{k} {v:.0f} ms" for k, v in learn_ms.items())
+                + f"; messages lost on the way: {lost or 'none'}"
+            )
             curve.append(_probe_round(client, probes, opt.grasps, say, opt, intermediate=True))
             if bar is not None:
                 bar.close()
@@ -173,6 +186,9 @@ def develop(opt: DevelopOptions, say: Callable[[str], None] = print) -> dict:
     result = {
         "grasps": opt.grasps,
         "own_grasps_complete": len(own),
+        "learned": learned,
+        "learn_ms_max": learn_ms,  # the longest learning step of each node
+        "lost": lost,
         "seconds": round(seconds, 1),
         "curve": [{"grasps": p.grasps, "recognition": p.recognition} for p in curve],
         "final": curve[-1].recognition if curve else {},
@@ -222,11 +238,22 @@ def _probe_round(client: MnsClient, probes, grasps: int, say, opt, intermediate=
 
 
 # --- progress --------------------------------------------------------------------------------
-def _learned_all(client: MnsClient, n: int) -> bool:
-    return all(
-        int(client.diagnostics.get(name, {}).get("learn/grasps", -1)) >= n
-        for name in client.node_names(LEARNING_NODES)
-    )
+def _learned(client: MnsClient) -> dict[str, int]:
+    return {
+        name: int(client.diagnostics.get(full, {}).get("learn/grasps", -1))
+        for name, full in zip(LEARNING_NODES, client.node_names(LEARNING_NODES), strict=True)
+    }
+
+
+def _wait_learned(client: MnsClient, n: int, say, timeout: float = 60.0) -> dict[str, int]:
+    """Wait until every learning node has learnt the ``n`` complete own grasps (learning
+    trails the grasps by its compute time); say which did not, and how many they learnt."""
+    client.poll(lambda: min(_learned(client).values()) >= n, timeout)
+    learned = _learned(client)
+    short = [f"{k} {v}" for k, v in learned.items() if v < n]
+    if short:
+        say(f"mns develop: not every node learnt all {n} own grasps: {', '.join(short)}")
+    return learned
 
 
 def _state(client: MnsClient, done: int, opt: DevelopOptions, t0: float, curve) -> dict:

@@ -131,12 +131,7 @@ def replay_development(
             if not client.poll(learned, 60.0):
                 counts = {n: client.diagnostics.get(n, {}).get("learn/grasps") for n in names}
                 raise DemoError(f"the nodes did not learn all {own} own grasps: {counts}")
-            lost = {
-                f"{n}{k[4:]}": int(v)
-                for n in names
-                for k, v in client.diagnostics.get(n, {}).items()
-                if k.startswith("lost/") and int(v)
-            }
+            lost = client.lost(REPLAY_NODES)
     finally:
         stop.set()
         graph.stop()  # the learning nodes write their models on the way out

@@ -34,6 +34,7 @@ class Sequence:
     codes: dict = field(default_factory=lambda: {k: [] for k in CODE_TOPICS.values()})
     recognitions: list = field(default_factory=list)
     wall: dict = field(default_factory=dict)  # 'start', 'end', 'result', 'final_<key>'
+    joints: list = field(default_factory=list)  # (stamp ns, q) of the actor, from START on
 
     @property
     def actor(self) -> int:

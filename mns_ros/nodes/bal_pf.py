@@ -141,7 +141,7 @@ class BalPfNode(MnsNode):
         key = "motor" if what == "motor" else int(msg.perspective)
         self.assembly.add(int(msg.sequence_id), key, active, spoil=bool(msg.missing_steps))
         for _, g in self.assembly.ready():
-            self._learn(g)
+            self.timed("learn", lambda g=g: self._learn(g))
 
     def _learn(self, g: dict) -> None:
         if self.learner.learn(g["motor"], {p: g[p] for p in PERSPECTIVES}):

@@ -206,7 +206,7 @@ class MsomNode(MnsNode):
         want = (0,) if self.area == "F5" else PERSPECTIVES
         if all(v in got for v in want):
             del self.views[seq]
-            self._learn([got[v] for v in want])
+            self.timed("learn", lambda: self._learn([got[v] for v in want]))
         while len(self.views) > 8:  # views of grasps that never completed
             del self.views[min(self.views)]
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -57,6 +58,7 @@ class MnsNode(Node):
         self.p = declare(self, spec.params, {**spec.fixed, **(defaults or {})}, self.CHECKS)
         self.drop = Drops(self.get_logger().warning)
         self.stats: dict[str, int] = {}
+        self.timings: dict[str, tuple[float, float]] = {}  # what -> (last, longest) ms
         self.streams: list = []  # the node's GatedStreams (their state goes on /diagnostics)
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics)
@@ -125,6 +127,16 @@ class MnsNode(Node):
     def count(self, what: str, n: int = 1) -> None:
         self.stats[what] = self.stats.get(what, 0) + n
 
+    def timed(self, what: str, work: Callable[[], Any]) -> Any:
+        """Run ``work``; its last and longest wall time go to /diagnostics as
+        ``time/WHAT_ms_last`` and ``_ms_max`` (what a learning step costs the graph)."""
+        t0 = time.perf_counter()
+        try:
+            return work()
+        finally:
+            ms = (time.perf_counter() - t0) * 1e3
+            self.timings[what] = (ms, max(ms, self.timings.get(what, (0.0, 0.0))[1]))
+
     def diagnostic_values(self) -> dict[str, str]:
         """Extra key/values for /diagnostics; subclasses add their state."""
         return {}
@@ -138,6 +150,9 @@ class MnsNode(Node):
         values = {f"dropped/{c}": str(n) for c, n in sorted(drops.counts.items())}
         values["dropped/total"] = str(drops.total)
         values.update({k: str(v) for k, v in sorted(self.stats.items())})
+        for what, (last, longest) in sorted(self.timings.items()):
+            values[f"time/{what}_ms_last"] = f"{last:.1f}"
+            values[f"time/{what}_ms_max"] = f"{longest:.1f}"
         values.update(match_values(self, skip=self._optional))
         values.update({f"lost{t}": str(n) for t, n in sorted(self.gaps.lost.items())})
         values.update({k: str(v) for k, v in sorted(self._matched_total.items())})

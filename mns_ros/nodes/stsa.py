@@ -116,7 +116,7 @@ class StsaNode(MnsNode):
         key = what if what == "motor" else (what, int(msg.perspective))
         self.assembly.add(int(msg.sequence_id), key, active, spoil=bool(msg.missing_steps))
         for _, g in self.assembly.ready():
-            self._learn(g)
+            self.timed("learn", lambda g=g: self._learn(g))
 
     def _learn(self, g: dict) -> None:
         m, grasp = self.mind, g["info"]
