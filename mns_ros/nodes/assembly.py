@@ -24,8 +24,14 @@ class GraspAssembly:
     event topic can lag the code topics); they wait for it. At most ``pending`` grasps
     and as many early parts are held (the oldest go first)."""
 
-    def __init__(self, complete: Callable[[dict], bool], pending: int = 8):
+    def __init__(
+        self,
+        complete: Callable[[dict], bool],
+        pending: int = 8,
+        on_drop: Callable[[int], None] = lambda seq: None,
+    ):
         self.complete = complete
+        self.on_drop = on_drop  # told of each grasp given up (not of an abandoned one)
         self.pending = pending
         self.grasps: OrderedDict[int, dict] = OrderedDict()
         self.early: OrderedDict[tuple[int, Hashable], tuple[object, bool]] = OrderedDict()
@@ -37,8 +43,7 @@ class GraspAssembly:
             value, spoil = self.early.pop(key)
             self._put(g, key[1], value, spoil)
         while len(self.grasps) > self.pending:
-            self.grasps.popitem(last=False)
-            self.dropped += 1
+            self._drop()
 
     def abandon(self, seq: int) -> None:
         self.grasps.pop(seq, None)
@@ -67,11 +72,19 @@ class GraspAssembly:
                 self.grasps.popitem(last=False)
                 out.append((seq, g))
             elif g["spoilt"] or self._lost_part(g):
-                self.grasps.popitem(last=False)
-                self.dropped += 1
+                self._drop()
             else:
                 break
         return out
+
+    def holds(self, seq: int) -> bool:
+        """Whether ``seq`` is an own grasp still being gathered."""
+        return seq in self.grasps
+
+    def _drop(self) -> None:
+        seq, _ = self.grasps.popitem(last=False)
+        self.dropped += 1
+        self.on_drop(seq)
 
     def _lost_part(self, head: dict) -> bool:
         later = list(self.grasps.values())[1:]  # own grasps started after the head

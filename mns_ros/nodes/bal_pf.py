@@ -12,8 +12,9 @@ can be restarted mid-grasp and the graph carries on with the next code. With ``l
 the net learns from the robot's own grasps
 (:class:`~mns_ros.pipeline.development.PathwayLearner`): each own grasp's final F5 code and
 its final STSp codes of the four views (``stsp/code``, ``stsp/views``) make its pairs,
-learned in the order of the grasps' STARTs once all have come; the other views' mirror
-codes go out too (for STSa).
+learned in the order of the grasps' STARTs once all have come. An own grasp's final
+mirror codes (the other views' on ``f5/mirror/views``, for STSa) go out when its turn
+comes, just before it is learnt: made by the net as all earlier grasps left it.
 """
 
 from __future__ import annotations
@@ -54,7 +55,10 @@ class BalPfNode(MnsNode):
         self.subscription("stsp/views", lambda m: self._on_stsp(m, views=True))
         self.subscription("mns/grasp_event", self._on_event)
         self.learner = None
-        self.assembly = GraspAssembly(lambda g: "motor" in g and all(p in g for p in PERSPECTIVES))
+        self.assembly = GraspAssembly(
+            lambda g: "motor" in g and all(p in g for p in PERSPECTIVES), on_drop=self._flush
+        )
+        self.deferred: dict[int, list] = {}  # own seq -> its final STSp codes not yet mapped
         if self.p.learning:
             self.learner = PathwayLearner(
                 self.mind.pf,
@@ -65,6 +69,7 @@ class BalPfNode(MnsNode):
                 self.p.epochs_per_grasp,
                 self.p.batch,
             )
+            self.timed("warm", self.learner.warm)  # before the first grasp, not during it
         pf = self.mind.pf
         how = (
             f"; learning from {'scratch' if self.p.from_scratch else 'it'}" if self.learner else ""
@@ -76,6 +81,18 @@ class BalPfNode(MnsNode):
         active = self.parse(code_active, msg, "STSp", *self.stsp_shape)
         if active is None:
             return
+        seq = int(msg.sequence_id)
+        if self.learner is not None and msg.final and self.assembly.holds(seq):
+            # An own grasp's final mirror codes (what STSa learns from) wait for the grasp's
+            # turn: made by the net as it stands after every earlier grasp, whenever the
+            # views came, so that a replay makes the same codes.
+            self.deferred.setdefault(seq, []).append((msg, active, views))
+            self._gather(msg, "view", active)
+            return
+        self._mirror(msg, active, views)
+        self._gather(msg, "view", active)
+
+    def _mirror(self, msg: SparseCode, active, views: bool) -> None:
         x_B, mirror = self.mind.mirror(active)
         rows, cols, _ = self.f5_shape
         activations = x_B if self.p.publish_activations else None
@@ -99,7 +116,6 @@ class BalPfNode(MnsNode):
                 activity_image(x_B, rows, cols, msg.header.stamp, "F5", self.p.image_scale)
             )
         self.count("mirror_codes")
-        self._gather(msg, "view", active)
 
     def _on_f5(self, msg: SparseCode) -> None:
         active = self.parse(code_active, msg, "F5", *self.f5_shape)
@@ -134,14 +150,21 @@ class BalPfNode(MnsNode):
             self.assembly.start(seq)
         elif msg.phase == GraspEvent.PHASE_ABANDONED:
             self.assembly.abandon(seq)
+            self._flush(seq)
 
     def _gather(self, msg: SparseCode, what: str, active) -> None:
         if self.learner is None or not msg.final:
             return
         key = "motor" if what == "motor" else int(msg.perspective)
         self.assembly.add(int(msg.sequence_id), key, active, spoil=bool(msg.missing_steps))
-        for _, g in self.assembly.ready():
+        for seq, g in self.assembly.ready():
+            self._flush(seq)
             self.timed("learn", lambda g=g: self._learn(g))
+
+    def _flush(self, seq: int) -> None:
+        """Map and publish the final codes of ``seq`` that waited for its turn."""
+        for msg, active, views in self.deferred.pop(seq, []):
+            self._mirror(msg, active, views)
 
     def _learn(self, g: dict) -> None:
         if self.learner.learn(g["motor"], {p: g[p] for p in PERSPECTIVES}):

@@ -78,6 +78,7 @@ class MsomNode(MnsNode):
             self.learner = MapLearner(
                 self.final, schedule, self.p.replay, self.p.replay_per_grasp, self.p.seed
             )
+            self.timed("warm", self.learner.warm)  # before the first grasp, not during it
         self.views: dict[int, dict[int, np.ndarray]] = {}  # own seq -> view -> inputs
         if f5:
             self.stream = GatedStream(self, self, want=lambda ev: ev.actor == SELF)

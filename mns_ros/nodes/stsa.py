@@ -56,6 +56,7 @@ class StsaNode(MnsNode):
                 m.readout = None
             schedule = Schedule(self.p.develop_grasps)
             self.learner = StsaLearner(m.stsa_map, schedule)
+            self.timed("warm", self.learner.warm)  # before the first grasp, not during it
             self.readout = ReadoutLearner(m.f5.n_units, m.stsa_map.n_units)
             self.schedule = schedule
         self.pub_code = self.publisher("stsa/code")

@@ -21,6 +21,7 @@ development replayed into learning nodes gives the same weights bit for bit.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,6 +120,12 @@ class MapLearner:
             m.sigma_start, m.sigma_end, self.grasps, self.schedule.maps_grasps
         )
 
+    def warm(self) -> None:
+        """Run the learning kernels once on a copy of the map (the learner is untouched), so
+        that a process's first use of numba is not the first grasp's learning step."""
+        m = copy.deepcopy(self.coder.msom)
+        msom_learn(m, np.zeros((2, m.dim)), m.sigma_start)
+
     def learn(self, sequences: list[np.ndarray]) -> bool:
         """One own grasp; True if the map learned from it (it does in the first stage)."""
         n, self.grasps = self.grasps, self.grasps + 1
@@ -158,6 +165,13 @@ class PathwayLearner:
         self.per_grasp = per_grasp
         self.grasps = 0
         self.recent: dict[str, float] = {}
+
+    def warm(self) -> None:
+        """As :meth:`MapLearner.warm`, for the net's training and evaluation."""
+        b = copy.deepcopy(self.bal)
+        X, Y = np.zeros((1, self.n_x)), np.zeros((1, self.n_y))
+        bal_learn(b, X, Y, 1)
+        b.evaluate(X, Y)
 
     def learn(self, motor, views: dict[int, np.ndarray]) -> bool:
         n, self.grasps = self.grasps, self.grasps + 1
@@ -221,6 +235,11 @@ class StsaLearner:
         self.stsa = stsa
         self.schedule = schedule
         self.grasps = 0
+
+    def warm(self) -> None:
+        """As :meth:`MapLearner.warm`, for the map's SOM and lateral steps."""
+        s = copy.deepcopy(self.stsa)
+        stsa_learn(s, np.zeros(s.dim), s.sigma_start)
 
     def learn(self, inputs: list[np.ndarray]) -> bool:
         n, self.grasps = self.grasps, self.grasps + 1
