@@ -429,7 +429,7 @@ GRAPH: tuple[NodeSpec, ...] = (
                     Param(
                         "batch",
                         400,
-                        "pairs drawn from the replay memory per epoch",
+                        "pairs drawn from the replay memory per epoch (passes over it)",
                         range=(1, 1_000_000),
                     ),
                 ),

@@ -73,3 +73,7 @@ def test_experience_schedule_and_bounded_replay():
     assert mem.items() == [7, 8, 9] and len(mem) == 3
     picked = mem.sample(5, np.random.default_rng(0))
     assert sorted(picked) == [7, 8, 9]
+    # passes: whole shuffled passes over a small memory until k are drawn
+    drawn = mem.passes(8, np.random.default_rng(1))
+    assert len(drawn) == 8 and sorted(drawn[:3]) == sorted(drawn[3:6]) == [7, 8, 9]
+    assert ReplayMemory(2).passes(4, np.random.default_rng(0)) == []

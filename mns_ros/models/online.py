@@ -106,3 +106,11 @@ class ReplayMemory:
         n = len(self._items)
         idx = rng.permutation(n)[: min(k, n)]
         return [self._items[i] for i in idx]
+
+    def passes(self, k: int, rng: np.random.Generator) -> list:
+        """``k`` experiences (none if empty): whole passes over the memory, each in a fresh
+        random order, the last one cut short - a small memory is gone through many times."""
+        out: list = []
+        while self._items and len(out) < k:
+            out += self.sample(k - len(out), rng)
+        return out

@@ -11,7 +11,10 @@ The schedule over ``grasps`` own grasps (:class:`Schedule`, fractions of it):
   the later stages learn from do not drift;
 - BAL phase 1 (the self view, 1:1) until ``phase1_until``, phase 2 (all four views, 1:4)
   after: each grasp's pairs join a bounded replay memory, which BAL is trained on for a
-  few epochs per grasp (the many epochs of the batch schedule, spread over the grasps);
+  few epochs of ``per_grasp`` pairs per grasp, going through a small memory as many times
+  as that takes (the many epochs of the batch schedule, spread over the grasps: 1,200
+  presentations per grasp, about what phase 1's 1,200 epochs of ~40 pairs give over its
+  ~45 grasps);
 - STSa from ``stsa_from`` on, on the (STSp code, mirror code) pair of every view; the
   read-out counts what it learned from (grasp types are known for the robot's own grasps).
 
@@ -185,7 +188,7 @@ class PathwayLearner:
             self.memory.add(pair)
         # the replay memory's own random stream is the net's: one seed reproduces it all
         for _ in range(self.epochs):
-            batch = self.memory.sample(self.per_grasp, self.bal.rng)
+            batch = self.memory.passes(self.per_grasp, self.bal.rng)
             X = np.array([p[0] for p in batch])
             Y = np.array([p[1] for p in batch])
             bal_learn(self.bal, X, Y, 1)
