@@ -1,6 +1,7 @@
 """``mns up``: start the node graph, each node its own process with the params file, say
 where the logs go, keep it running (starting nodes again that exit, with ``--respawn``),
-and stop them all on Ctrl-C or SIGTERM."""
+and stop them all on Ctrl-C, SIGTERM or SIGHUP; killed otherwise (SIGKILL), its nodes
+exit by themselves (mns_ros.ros.procs.exit_with_parent)."""
 
 from __future__ import annotations
 
@@ -29,7 +30,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="trained run directory the nodes load "
         "(default: the run_dir of the params file, i.e. the shipped run)",
     )
-    p.add_argument("--params", metavar="FILE", help="parameters file (default: config/mns.yaml)")
+    p.add_argument(
+        "--params",
+        "--params-file",
+        dest="params",
+        metavar="FILE",
+        help="parameters file (default: config/mns.yaml)",
+    )
     p.add_argument("--only", metavar="NAMES", help="comma-separated node names to start")
     p.add_argument("--namespace", default="", metavar="NS", help="start the graph in namespace NS")
     p.add_argument(
@@ -57,6 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..graph import select
+    from ..params_file import ParamsFileError, check_params_file
     from ..paths import default_params_file
     from ..pipeline.rundir import RunDir, RunDirError
     from ..ros.cli_node import cli_node
@@ -72,6 +80,10 @@ def run(args: argparse.Namespace) -> int:
     params = args.params or default_params_file()
     if not os.path.exists(params):
         raise CliError(f"parameters file {params} does not exist")
+    try:
+        check_params_file(params)
+    except ParamsFileError as exc:
+        raise CliError(str(exc)) from None
     try:
         specs = select(args.only.split(",") if args.only else None)
     except ValueError as exc:
@@ -91,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
         nonlocal stopping
         stopping = True
 
-    old = signal.signal(signal.SIGTERM, on_term)
+    old = {sig: signal.signal(sig, on_term) for sig in (signal.SIGTERM, signal.SIGHUP)}
     try:
         with cli_node("up") as node:
             try:
@@ -130,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         pass
     finally:
-        signal.signal(signal.SIGTERM, old)
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
         graph.stop()
         print("mns up: all nodes stopped", flush=True)
     return 0

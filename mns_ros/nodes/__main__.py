@@ -7,6 +7,8 @@ import importlib
 import sys
 
 from ..graph import EXTRA_EXECUTABLES, GRAPH
+from ..params_file import ParamsFileError, check_params_argv
+from ..ros.procs import exit_with_parent
 
 
 def main(argv: list[str]) -> int:
@@ -17,6 +19,13 @@ def main(argv: list[str]) -> int:
             f"usage: python -m mns_ros.nodes {{{','.join(entries)}}} [--ros-args ...]",
             file=sys.stderr,
         )
+        return 2
+    exit_with_parent()  # before the slow imports of the node's module
+    try:  # and the parameters file too (run() checks it again for console scripts)
+        check_params_argv(argv)
+    except ParamsFileError as exc:
+        name = next((a.split(":=", 1)[1] for a in argv if a.startswith("__node:=")), argv[0])
+        print(f"[{name}] cannot start: {exc}", file=sys.stderr, flush=True)
         return 2
     module, func = entries[argv[0]].split(":")
     sys.argv = [argv[0], *argv[1:]]

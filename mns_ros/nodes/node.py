@@ -17,9 +17,11 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from ..graph import TOPICS, NodeSpec
+from ..params_file import ParamsFileError, check_params_argv
 from ..ros.diagnostics import match_values, status_array
 from ..ros.gaps import SequenceGaps
 from ..ros.introspect import import_type
+from ..ros.procs import exit_with_parent
 from ..ros.qos import profile
 from ..ros.spin import spin_until_stopped
 from .drops import Drops
@@ -170,16 +172,31 @@ def _node_name(default: str, argv: Sequence[str]) -> str:
 
 def run(make: Callable[[], MnsNode], name: str, args: Sequence[str] | None = None) -> int:
     """``main`` of a node executable: spin until Ctrl-C / SIGTERM; a bad parameter or
-    start-up failure is one line on stderr and exit status 2."""
+    start-up failure is one line on stderr and exit status 2. Started by the launcher, it
+    exits with its parent."""
+    exit_with_parent()
+    argv = sys.argv if args is None else args
+    try:
+        check_params_argv(argv)
+    except ParamsFileError as exc:
+        print(f"[{_node_name(name, argv)}] cannot start: {exc}", file=sys.stderr, flush=True)
+        return 2
     rclpy.init(args=args)
     try:
         node = make()
     except (ParameterError, StartupError) as exc:
-        shown = _node_name(name, sys.argv if args is None else args)
+        shown = _node_name(name, argv)
         print(f"[{shown}] cannot start: {exc}", file=sys.stderr, flush=True)
         # Leave at once: tearing down a half-built node races the middleware's discovery
         # threads and crashed (SIGSEGV in destroy_when_not_in_use, about 1 start in 50
         # under load); a node that never started has nothing to flush or say goodbye to.
         sys.stdout.flush()
         os._exit(2)
+    except Exception:
+        if rclpy.ok():
+            raise
+        # Stopped (SIGTERM, the parent's end) while it was being built: entities made on
+        # the dead context fail; that is the stop, not an error. Leave at once, as above.
+        sys.stdout.flush()
+        os._exit(0)
     return spin_until_stopped(node)

@@ -4,11 +4,18 @@
 from __future__ import annotations
 
 import os
+import select
 import signal
 import subprocess
 import sys
+import threading
+import time
 from collections.abc import Sequence
 from typing import IO
+
+# The launcher names itself to its children: a node started with it exits with it.
+PARENT_ENV = "MNS_PARENT_PID"
+_watching: list[int] = []
 
 
 def start_python(
@@ -44,3 +51,37 @@ def stop(proc: subprocess.Popen, grace_s: float = 5.0) -> int | None:
         except subprocess.TimeoutExpired:
             continue
     return proc.poll()
+
+
+def exit_with_parent(environ: dict[str, str] | None = None) -> bool:
+    """When ``$MNS_PARENT_PID`` names this process's parent, watch it from a daemon thread
+    (a pidfd: the parent's end by any signal, SIGKILL included, wakes it at once) and
+    send this process SIGTERM when it ends - the signal a node stops cleanly on. A parent
+    already gone ends this process at once. Idempotent; False when no parent is named."""
+    env = os.environ if environ is None else environ
+    try:
+        parent = int(env.get(PARENT_ENV, ""))
+    except ValueError:
+        return False
+    if _watching:
+        return True
+    try:
+        fd = os.pidfd_open(parent)
+    except ProcessLookupError:
+        os._exit(0)
+    except (AttributeError, OSError):  # no pidfds here: poll the parent instead
+        fd = None
+    if os.getppid() != parent:  # it died before the watch began
+        os._exit(0)
+    _watching.append(parent)
+
+    def watch() -> None:
+        if fd is not None:
+            select.select([fd], [], [])
+        else:
+            while os.getppid() == parent:
+                time.sleep(0.2)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+    return True

@@ -16,7 +16,8 @@ def spin_until_stopped(node: Node) -> int:
     when the signal shut the context down fails on the dead context (RCLError: "publisher's
     context is invalid"); that is the stop, not an error."""
     try:
-        rclpy.spin(node)
+        if node.context.ok():  # a stop while the node was being built: nothing to spin
+            rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:  # rclpy's RCLError is one
