@@ -125,6 +125,38 @@ def _element_type(field_type: str) -> str | None:
     return inner if "/" in inner else None
 
 
+# The integer types of ROS interfaces and their ranges (inclusive).
+INT_RANGES = {
+    **{f"int{b}": (-(2 ** (b - 1)), 2 ** (b - 1) - 1) for b in (8, 16, 32, 64)},
+    **{f"uint{b}": (0, 2**b - 1) for b in (8, 16, 32, 64)},
+}
+
+
+def _primitive(field_type: str) -> str:
+    """'uint16' for 'uint16', 'sequence<uint16>', 'sequence<uint16, 5>' or 'uint16[4]'."""
+    inner = field_type
+    if inner.startswith("sequence<"):
+        inner = inner[len("sequence<") :].rstrip(">").split(",")[0]
+    return inner.split("[")[0].strip()
+
+
+def check_integers(field_type: str, value: Any, field_path: str) -> None:
+    """ValueError naming the field when ``value`` (or an element of it) is not an integer
+    within the range of the field's ROS integer type; nothing for other types. rclpy's own
+    checks are off by default: -1 for a uint32 fails in C, 2**40 wraps silently."""
+    kind = _primitive(field_type)
+    if kind not in INT_RANGES:
+        return
+    lo, hi = INT_RANGES[kind]
+    items = value if isinstance(value, (list, tuple)) and kind != field_type else [value]
+    for i, v in enumerate(items):
+        where = field_path if items is not value else f"{field_path}[{i}]"
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ValueError(f"{where}: {v!r} is not an integer ({kind})")
+        if not lo <= v <= hi:
+            raise ValueError(f"{where}: {v} is out of range for {kind} ({lo} .. {hi})")
+
+
 def set_fields(msg: Any, values: Any, path: str = "") -> None:
     """Fill ``msg`` from plain data (as parsed from YAML), recursing into nested messages.
     Raises ValueError naming the field that does not fit."""
@@ -152,6 +184,8 @@ def set_fields(msg: Any, values: Any, path: str = "") -> None:
                     set_fields(child, item, f"{field_path}[{i}]")
                     items.append(child)
                 value = items
+            else:
+                check_integers(fields[name], value, field_path)
             setattr(msg, name, value)
         except AssertionError as exc:  # the generated setters check types with assert
             raise ValueError(
