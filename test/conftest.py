@@ -11,6 +11,7 @@ import tempfile
 
 import pytest
 
+from mns_ros.ros.dds import apply_loopback
 from mns_ros.ros.domain import claim_domain_id
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # never multicast on the LAN
@@ -19,12 +20,14 @@ _LOG_DIR = tempfile.mkdtemp(prefix="mns_ros-test-logs-")
 os.environ["ROS_LOG_DIR"] = _LOG_DIR
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.pop("ROS_STATIC_PEERS", None)
+apply_loopback()  # every DDS socket of the run's processes on loopback (mns_ros.ros.dds)
 
 
 def pytest_report_header(config):
     return (
-        f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} "
-        f"ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_LOG_DIR={_LOG_DIR}"
+        f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
+        f"(DDS profile {os.environ.get('FASTDDS_DEFAULT_PROFILES_FILE', 'none')}) "
+        f"ROS_LOG_DIR={_LOG_DIR}"
     )
 
 

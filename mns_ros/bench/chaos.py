@@ -43,6 +43,7 @@ from ..graph import GRAPH
 from ..paths import default_params_file, shipped_run_dir
 from ..pipeline.plumbing import plumbing_run
 from ..pipeline.rundir import RunDir, RunDirError
+from ..ros.dds import apply_loopback
 from ..ros.launcher import GraphProcesses, GraphStartError, start_and_wait
 from ..ros.procs import start_python, stop
 from ..ros.qos import EVENTS, STREAM
@@ -207,6 +208,7 @@ def run(args: argparse.Namespace) -> dict:
         if not 0.0 <= getattr(args, name) <= 1.0:
             raise ValueError(f"--{name} must be a chance in [0, 1], got {getattr(args, name)}")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    apply_loopback()  # and DDS sockets on loopback (mns_ros.ros.dds)
     rng = random.Random(args.seed)
     out = {
         "grasps": 0,

@@ -34,6 +34,7 @@ from ..graph import GRAPH, select
 from ..paths import default_params_file, shipped_run_dir
 from ..pipeline.plumbing import plumbing_run
 from ..pipeline.rundir import RunDir, RunDirError
+from ..ros.dds import apply_loopback
 from ..ros.launcher import GraphProcesses, start_and_wait
 from ..ros.procs import start_python, stop
 from ..ros.qos import EVENTS, STREAM
@@ -274,6 +275,7 @@ def run(args: argparse.Namespace) -> dict:
     if args.samples < 10 or args.seconds <= 0:
         raise ValueError("--samples must be >= 10 and --seconds > 0")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    apply_loopback()  # and DDS sockets on loopback (mns_ros.ros.dds)
     with tempfile.TemporaryDirectory(prefix="mns_bench_graph-") as tmp:
         try:
             rd, which = _run_dir(args, tmp)

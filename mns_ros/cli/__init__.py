@@ -14,6 +14,7 @@ import pkgutil
 import sys
 
 from .. import __version__
+from ..ros.dds import apply_loopback
 from ._errors import CliError
 
 __all__ = ["CliError", "build_parser", "main"]
@@ -50,6 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     prog = f"mns {args.verb}"
+    apply_loopback()  # LOCALHOST: every DDS socket of ours on loopback
     try:
         status = args.func(args)
     except CliError as exc:

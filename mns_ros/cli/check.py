@@ -116,10 +116,12 @@ def run(args: argparse.Namespace) -> int:
     ok, note = render_check()
     rows.append(("offscreen rendering (pictures only)", ok, note, False))
     width = max(len(r[0]) for r in rows)
+    discovery = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "(unset: SUBNET)")
+    if os.environ.get("MNS_DDS_LOOPBACK"):
+        discovery = "LOCALHOST (loopback only: " + os.environ["FASTDDS_DEFAULT_PROFILES_FILE"] + ")"
     print(
         f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')} "
-        "ROS_AUTOMATIC_DISCOVERY_RANGE="
-        + os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "(unset: SUBNET)")
+        f"ROS_AUTOMATIC_DISCOVERY_RANGE={discovery}"
     )
     for name, ok, note, _ in rows:
         print(f"{name:<{width}}  {'ok  ' if ok else 'FAIL'}  {note}")

@@ -29,6 +29,7 @@ from ..body import ACTORS, GRASPS, PERSPECTIVES
 from ..graph import GRAPH, topics_of
 from ..paths import default_params_file
 from ..pipeline.rundir import RunDir
+from ..ros.dds import apply_loopback
 from ..ros.launcher import (
     GraphProcesses,
     GraphStartError,
@@ -275,6 +276,7 @@ def graph_session(
     ``namespace``. Yields (client, the GraphProcesses or None). DemoError when the graph
     cannot be brought up or matched."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")  # never the LAN
+    apply_loopback()  # and DDS sockets on loopback (mns_ros.ros.dds)
     graph = None
     if not attach:
         over = {"arm_sim": {"real_time_factor": float(rate)}}
@@ -324,6 +326,7 @@ def run_demo(opt: DemoOptions, say: Callable[[str], None] = print) -> DemoOutcom
     """Bring the graph up (unless ``opt.attach``), perform the plan, return what happened.
     DemoError (exit 1) when the graph cannot be brought up or matched."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")  # never the LAN
+    apply_loopback()  # and DDS sockets on loopback (mns_ros.ros.dds)
     t_start = time.monotonic()
     rd = opt.run
     mind = rd.mind()

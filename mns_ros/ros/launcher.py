@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from ..graph import NodeSpec
+from .dds import loopback_env
 from .procs import PARENT_ENV, stop
 
 __all__ = [
@@ -142,7 +143,7 @@ class GraphProcesses:
 
     def start_one(self, spec: NodeSpec) -> Child:
         log_path = os.path.join(self.log_dir, f"{spec.name}.log")
-        env = dict(self.env, PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0")
+        env = loopback_env(dict(self.env, PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0"))
         env[PARENT_ENV] = str(os.getpid())  # the node exits with us, however we end
         argv = command(spec, self.params_file, self.overrides.get(spec.name, {}), self.namespace)
         with open(log_path, "a", buffering=1) as log:
