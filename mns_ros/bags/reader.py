@@ -25,7 +25,7 @@ from rosbags.rosbag2.metadata import parse_qos
 from ruamel.yaml import YAML
 
 from ..ros.introspect import import_type
-from . import mcap_salvage
+from . import mcap_salvage, sqlite_salvage
 from .types import UnknownTypeError, digest_of, registry
 
 STORAGE_SUFFIXES = {".mcap": "mcap", ".db3": "sqlite3"}
@@ -106,6 +106,13 @@ class Bag:
         if not selected:
             return
         try:
+            if self._mode == "sqlite_salvage":
+                for rows in self._salvage.values():
+                    ids = {i for i, r in rows.topics.items() if r["name"] in selected}
+                    for tid, t, data in rows.messages(ids):
+                        name = rows.topics[tid]["name"]
+                        yield RawMessage(name, self.topics[name].type, t, data)
+                return
             if self._mode == "salvage":
                 for f, channels in self._salvage.items():
                     ids = {cid for cid, topic in channels.items() if topic in selected}
@@ -124,7 +131,7 @@ class Bag:
             raise
         except Exception as exc:
             raise BagError(
-                f"bag '{self.path}' is damaged: {_reason(exc)}" + _recover_hint(self)
+                f"bag '{self.path}' is damaged: {_reason(exc)}" + _recover_hint(self.path)
             ) from None
 
 
@@ -133,9 +140,15 @@ def _reason(exc: BaseException) -> str:
     return " ".join(text.split())
 
 
-def _recover_hint(bag_or_path) -> str:
-    path = bag_or_path.path if isinstance(bag_or_path, Bag) else bag_or_path
-    return f"; 'mns bag recover {path}' salvages what is complete"
+def _recover_hint(path: Path) -> str:
+    """What ``mns bag recover`` would make of the bag: the hint only when it works."""
+    try:
+        n = open_bag(path, salvage=True).message_count
+    except BagError:
+        n = 0
+    if not n:
+        return "; nothing in it can be salvaged"
+    return f"; 'mns bag recover {path}' salvages its {n} readable messages"
 
 
 def _storage_files(directory: Path) -> list[Path]:
@@ -214,6 +227,13 @@ def _open_finished(path: Path) -> Bag:
             + _recover_hint(path)
         ) from None
     storage = "mcap" if any(f.name.endswith((".mcap", ".mcap.zstd")) for f in files) else "sqlite3"
+    for f in files:  # rosbags reads MCAP without its CRCs: a flipped byte would pass
+        if f.suffix == ".mcap":
+            s = mcap_salvage.scan(f)
+            if s.stop_reason:
+                raise BagError(
+                    f"bag '{path}' is damaged: {f.name}: {s.stop_reason}" + _recover_hint(path)
+                )
     return Bag(path, storage, files, True, topics, count, start, end, distro)
 
 
@@ -277,6 +297,13 @@ def _open_storage_files(path: Path, files: list[Path], salvage: bool) -> Bag:
     )
     if storage == "sqlite3":
         connections, count, start, end = [], 0, None, None
+        try:
+            for f in files:
+                _settle_sqlite(f)
+                with Reader(f):
+                    pass
+        except Exception:  # damaged: take the rows its surviving pages hold
+            return _salvage_sqlite(path, files, why)
         try:
             for f in files:
                 _settle_sqlite(f)
@@ -357,6 +384,49 @@ def _open_storage_files(path: Path, files: list[Path], salvage: bool) -> Bag:
         end,
         note=f"{why}: {'; '.join(notes)}",
         _mode="salvage",
+        _salvage=salvaged,
+    )
+
+
+def _salvage_sqlite(path: Path, files: list[Path], why: str) -> Bag:
+    salvaged, topics, notes = {}, {}, []
+    count, start, end = 0, None, None
+    for f in files:
+        try:
+            rows = sqlite_salvage.scan(f)
+        except (OSError, sqlite3.DatabaseError) as exc:
+            raise BagError(f"bag '{path}': cannot read {f.name}: {_reason(exc)}") from None
+        counts = rows.counts()
+        for tid, r in rows.topics.items():
+            d = rows.definitions.get(r["type"], {})
+            old = topics.get(r["name"])
+            topics[r["name"]] = TopicInfo(
+                r["name"],
+                r["type"],
+                counts.get(tid, 0) + (old.count if old else 0),
+                _qos_from_channel(r.get("offered_qos_profiles") or ""),
+                r.get("type_description_hash") or d.get("type_description_hash") or "",
+                d.get("encoded_message_definition") or "",
+                d.get("encoding") or "",
+                r.get("serialization_format") or "cdr",
+            )
+        if rows.order:
+            count += rows.message_count
+            start = rows.order[0][0] if start is None else min(start, rows.order[0][0])
+            end = rows.order[-1][0] if end is None else max(end, rows.order[-1][0])
+        salvaged[f] = rows
+        notes.append(f"{f.name}: {rows.message_count} readable messages of a damaged file")
+    return Bag(
+        path,
+        "sqlite3",
+        files,
+        False,
+        topics,
+        count,
+        start,
+        end,
+        note=f"{why}: {'; '.join(notes)}",
+        _mode="sqlite_salvage",
         _salvage=salvaged,
     )
 

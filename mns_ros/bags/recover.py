@@ -31,6 +31,8 @@ def recover_bag(
     a terminal."""
     src = Path(src)
     old = open_bag(src, salvage=True)
+    if not old.message_count:
+        raise BagError(f"bag '{src}': nothing to recover, no complete message in it ({old.note})")
     dst = Path(dst) if dst is not None else default_output(src)
     if dst.exists():
         raise BagError(f"'{dst}' exists already; choose another output (-o)")

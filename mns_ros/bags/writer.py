@@ -12,6 +12,8 @@ bags without a metadata.yaml and :func:`mns_ros.bags.recover.recover_bag` finish
 
 from __future__ import annotations
 
+import struct
+import zlib
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -29,13 +31,25 @@ STORAGES = ("mcap", "sqlite3")
 COMPRESSIONS = ("none", "zstd")
 
 
+# In a Chunk record: opcode (1), record length (8), start and end time, uncompressed size
+# (8 each), then the CRC-32 of the uncompressed records (4).
+_CHUNK_CRC_AT = 1 + 8 + 3 * 8
+
+
 class _FlushingMcapWriter(McapWriter):
-    """rosbags' MCAP storage, with chunks that can be ended on demand. Each chunk carries
-    the schema and channel records of topics added since the previous one, so every chunk
-    on disk can be decoded by itself."""
+    """rosbags' MCAP storage, with chunks that can be ended on demand and that carry their
+    CRC (rosbags writes 0, which readers take as "not checked", so flipped bytes in a
+    chunk went unnoticed). Each chunk carries the schema and channel records of topics
+    added since the previous one, so every chunk on disk can be decoded by itself."""
 
     def close_chunk(self) -> None:
+        crc = zlib.crc32(self.chunk.bio.getbuffer())
+        start = self.bio.tell()
         super().close_chunk()
+        end = self.bio.tell()
+        self.bio.seek(start + _CHUNK_CRC_AT)
+        self.bio.write(struct.pack("<I", crc))
+        self.bio.seek(end)
         self.bio.flush()
 
     def flush(self) -> None:

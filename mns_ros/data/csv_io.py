@@ -19,15 +19,18 @@ import gives back the very same arrays.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 
 import numpy as np
 
 from ..body import GRASPS, N_JOINTS, N_RETINA, PERSPECTIVES
+from ..files import atomic_write_text
 from .dataset import GraspDataset
 
 MOTOR, VISUAL, RANGES, META = "motor.csv", "visual.csv", "ranges.csv", "meta.json"
+SEQUENCES_KEY = "sequences"  # in meta.json: how many sequences the set holds
 RETINA_NAMES = tuple(f"{c}{k}" for k in range(N_RETINA // 2) for c in ("u", "v"))
 
 
@@ -39,31 +42,34 @@ def _f32(v: float) -> str:
     return format(float(v), ".9g")
 
 
+def _csv_text(header: list[str], rows) -> str:
+    buf = io.StringIO(newline="")
+    w = csv.writer(buf)
+    w.writerow(header)
+    w.writerows(rows)
+    return buf.getvalue()
+
+
 def export_csv(ds: GraspDataset, directory: str) -> None:
+    """Write the four files, each atomically; meta.json also says how many sequences the
+    set holds (``sequences``), so that a set cut short is refused on import."""
     os.makedirs(directory, exist_ok=True)
-    with open(os.path.join(directory, MOTOR), "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["sequence", "grasp", "instance", "success", "step", *ds.joint_names])
-        for i in range(len(ds)):
-            for t, row in enumerate(ds.motor[i]):
-                w.writerow([i, GRASPS[ds.grasp[i]], int(ds.instance[i]), int(ds.success[i]), t,
-                            *map(_f32, row)])
-    with open(os.path.join(directory, VISUAL), "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["sequence", "grasp", "perspective", "step", *RETINA_NAMES])
-        for i in range(len(ds)):
-            for p_idx, p in enumerate(PERSPECTIVES):
-                for t, row in enumerate(ds.visual[i][p_idx]):
-                    w.writerow([i, GRASPS[ds.grasp[i]], p, t, *map(_f32, row)])
-    with open(os.path.join(directory, RANGES), "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["kind", "name", "lo", "hi"])
-        for name, (lo, hi) in zip(ds.joint_names, ds.joint_range):
-            w.writerow(["joint", name, repr(float(lo)), repr(float(hi))])
-        for name, (lo, hi) in zip(RETINA_NAMES, ds.retina_range):
-            w.writerow(["retina", name, repr(float(lo)), repr(float(hi))])
-    with open(os.path.join(directory, META), "w") as f:
-        json.dump(ds.meta, f, indent=1, sort_keys=True)
+    motor = ([i, GRASPS[ds.grasp[i]], int(ds.instance[i]), int(ds.success[i]), t, *map(_f32, row)]
+             for i in range(len(ds)) for t, row in enumerate(ds.motor[i]))
+    atomic_write_text(os.path.join(directory, MOTOR), _csv_text(
+        ["sequence", "grasp", "instance", "success", "step", *ds.joint_names], motor))
+    visual = ([i, GRASPS[ds.grasp[i]], p, t, *map(_f32, row)]
+              for i in range(len(ds)) for p_idx, p in enumerate(PERSPECTIVES)
+              for t, row in enumerate(ds.visual[i][p_idx]))
+    atomic_write_text(os.path.join(directory, VISUAL), _csv_text(
+        ["sequence", "grasp", "perspective", "step", *RETINA_NAMES], visual))
+    ranges = [*(["joint", n, repr(float(lo)), repr(float(hi))]
+                for n, (lo, hi) in zip(ds.joint_names, ds.joint_range)),
+              *(["retina", n, repr(float(lo)), repr(float(hi))]
+                for n, (lo, hi) in zip(RETINA_NAMES, ds.retina_range))]
+    atomic_write_text(os.path.join(directory, RANGES), _csv_text(["kind", "name", "lo", "hi"], ranges))
+    meta = {**ds.meta, SEQUENCES_KEY: len(ds)}
+    atomic_write_text(os.path.join(directory, META), json.dumps(meta, indent=1, sort_keys=True))
 
 
 class _Reader:
@@ -214,6 +220,13 @@ def import_csv(directory: str) -> GraspDataset:
             raise CsvFormatError(f"{meta_path}:{exc.lineno}: not valid JSON ({exc.msg})") from None
         if not isinstance(meta, dict):
             raise CsvFormatError(f"{meta_path}:1: must hold a JSON object")
+        said = meta.pop(SEQUENCES_KEY, None)
+        if said is None and isinstance(meta.get("placements"), list):  # one per instance
+            said = len(meta["placements"])
+        if said is not None and said != len(seqs):
+            raise CsvFormatError(
+                f"{motor_path}: {len(seqs)} sequences, but {META} says the set holds {said} "
+                f"(cut short?)")
     return GraspDataset(
         grasp=[seqs[i]["grasp"] for i in range(len(seqs))],
         instance=[seqs[i]["instance"] for i in range(len(seqs))],
