@@ -79,8 +79,9 @@ def run(args: argparse.Namespace) -> int:
     from ..models.io import ModelFileError
     from ..paths import shipped_run_dir
     from ..pipeline import profiles
+    from ..pipeline.rundir import RunDir
     from ..pipeline.sources import SourceError, load_source
-    from ..pipeline.train import TrainError, command_line, prepare_out, train_run
+    from ..pipeline.train import TrainError, command_line, run_dir_for, train_run
 
     if args.encoding is not None and not args.bags:
         raise CliError("--encoding goes with --from-bag only")
@@ -95,39 +96,37 @@ def run(args: argparse.Namespace) -> int:
     )
     out = Path(args.out)
     try:
-        level1 = args.dataset is None and args.csv is None and not args.bags
-        if level1:  # level 1 writes into the run directory first
-            prepare_out(out, args.force)
-        if args.bags:
-            dataset, source = source_from_bags(args.bags, args.encoding or shipped_run_dir())
-        else:
-            dataset, source = load_source(
-                args.dataset,
-                args.csv,
-                out=out,
-                params=params,
-                seed=args.seed,
+        with run_dir_for(out, args.force) as work:  # the old run stays until the new is done
+            if args.bags:
+                dataset, source = source_from_bags(args.bags, args.encoding or shipped_run_dir())
+            else:  # without a dataset, level 1 writes into the run directory first
+                dataset, source = load_source(
+                    args.dataset,
+                    args.csv,
+                    out=work,
+                    params=params,
+                    seed=args.seed,
+                    progress=not args.quiet,
+                    log=log,
+                )
+            train_run(
+                dataset,
+                work,
+                params,
+                args.seed,
+                command=command_line(),
+                source=source,
+                profile=args.profile,
                 progress=not args.quiet,
                 log=log,
+                report=not args.no_report,
+                prepared=True,
             )
-        rd = train_run(
-            dataset,
-            out,
-            params,
-            args.seed,
-            command=command_line(),
-            source=source,
-            profile=args.profile,
-            progress=not args.quiet,
-            log=log,
-            report=not args.no_report,
-            prepared=level1,
-            force=args.force,
-        )
-        if args.bags:
-            copied = adopt_policy(source, out)
-            if copied is not None:
-                log(f"the recording run's executive policy is the run's: {copied}")
+            if args.bags:
+                copied = adopt_policy(source, work)
+                if copied is not None:
+                    log(f"the recording run's executive policy is the run's: {copied}")
+        rd = RunDir(out)
     except (ModelFileError, SourceError, TrainError) as exc:
         raise CliError(str(exc)) from None
     m = rd.metrics()

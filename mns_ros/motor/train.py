@@ -7,7 +7,6 @@ plus ``training.png`` (the learning curves).
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from dataclasses import asdict, dataclass
@@ -16,6 +15,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..body import GRASPS
+from ..files import atomic_write_json
 from ..sim import tasks
 from ..sim.arm import ArmSim
 from . import executive as ex
@@ -99,8 +99,7 @@ def train(profile: Profile, out_dir: str, progress: bool = True) -> dict:
     )
     policy.meta = dict(profile=asdict(profile), trained_by="mns motor train")
     policy.save(policy_path(out_dir))
-    with open(os.path.join(out_dir, TRAINING_FILE), "w") as f:
-        json.dump(summary, f, indent=1)
+    atomic_write_json(os.path.join(out_dir, TRAINING_FILE), summary)
     try:
         plot_curves(summary, os.path.join(out_dir, "training.png"))
     except Exception:

@@ -23,6 +23,7 @@ import numpy as np
 from matplotlib.patches import Patch, Rectangle
 
 from ..body import GRASPS, PERSPECTIVES
+from ..files import atomic_write_text
 from .evaluate import Codes, evaluate_run
 from .rundir import RunDir
 
@@ -354,7 +355,7 @@ def write_report(rd: RunDir, metrics: dict | None = None) -> list[Path]:
     save(fig, "mirror_heldout.png")
 
     p = out / "summary.md"
-    p.write_text(summary_markdown(rd, metrics))
+    atomic_write_text(p, summary_markdown(rd, metrics))
     written.append(p)
     return written
 

@@ -26,7 +26,8 @@ import shlex
 import shutil
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,7 +38,7 @@ from tqdm import tqdm
 from .. import __version__
 from ..body import GRASPS, PERSPECTIVES
 from ..data.dataset import GraspDataset
-from ..files import atomic_write_json, file_sha256
+from ..files import atomic_write_json, atomic_write_text, file_sha256
 from ..models.bal import BAL
 from ..models.io import save_npz
 from ..models.kwta import kwta_indices
@@ -86,6 +87,58 @@ def prepare_out(out: Path, force: bool) -> None:
         for sub in ("report", "level1"):
             shutil.rmtree(out / sub, ignore_errors=True)
     out.mkdir(parents=True, exist_ok=True)
+
+
+_PRODUCTS = ("report", "level1")  # sub-directories a run consists of
+
+
+@contextmanager
+def run_dir_for(out: Path, force: bool) -> Iterator[Path]:
+    """The directory to train a run for ``out`` into. A new or empty ``out`` is itself;
+    an existing run with ``force`` stays whole while a new one is trained into a hidden
+    sibling, which replaces it only when the block ends without an error (a failed or
+    interrupted training leaves the old run as it was)."""
+    out = Path(out)
+    if not (force and out.is_dir() and any(out.iterdir())):
+        new = not out.exists()
+        prepare_out(out, force)
+        try:
+            yield out
+        except BaseException:
+            if new and not any(out.iterdir()):
+                out.rmdir()
+            raise
+        return
+    if not (out / "run.json").exists():
+        raise TrainError(
+            f"--out {out}: not empty and not a run directory; refusing to overwrite it"
+        )
+    work = out.with_name(f".{out.name}.new-{os.getpid()}")
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir(parents=True)
+    try:
+        yield work
+    except BaseException:
+        shutil.rmtree(work, ignore_errors=True)
+        raise
+    _swap_in(work, out)
+
+
+def _swap_in(work: Path, out: Path) -> None:
+    """``work`` becomes ``out``: the old run's own files go, anything else of the user's
+    in it moves over; paths run.json names inside ``work`` are made ``out``'s."""
+    for entry in out.iterdir():
+        if entry.name not in FILES and entry.name not in _PRODUCTS:
+            if not (work / entry.name).exists():
+                entry.rename(work / entry.name)
+    manifest = work / "run.json"
+    if manifest.exists():
+        text = manifest.read_text()
+        atomic_write_text(manifest, text.replace(str(work.resolve()), str(out.resolve())))
+    old = out.with_name(f".{out.name}.old-{os.getpid()}")
+    out.rename(old)
+    work.rename(out)
+    shutil.rmtree(old, ignore_errors=True)
 
 
 def _select_rows(ds: GraspDataset, successful_only: bool) -> np.ndarray:
