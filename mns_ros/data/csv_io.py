@@ -8,7 +8,7 @@ A dataset directory holds four files:
                 step and perspective (0, 90, 180, 270); values rescaled to [-1, 1].
 ``ranges.csv``  header ``kind,name,lo,hi``; ``joint`` rows (16, radians) and ``retina`` rows
                 (40, pixels): the values that map to -1 and 1.
-``meta.json``   free metadata (optional on import).
+``meta.json``   free metadata (optional on import); ``sequences``: how many the set holds.
 
 ``sequence`` is the row index of the instance (0..n-1), ``grasp`` one of power, side,
 precision, ``success`` 0 or 1, ``step`` counts from 0 without gaps. Every sequence has a
