@@ -10,6 +10,7 @@ _NAMES = {
     "STSa": ".som",
     "CACLA": ".cacla",
     "MLP": ".mlp",
+    "BackpropNet": ".backprop",
     "kwta_indices": ".kwta",
     "code_from_indices": ".kwta",
     "ModelFileError": ".io",

@@ -72,11 +72,17 @@ class STSa:
         normalize: str = "sum",
         seed: int | None = 0,
         init_scale: float = 0.1,
+        alpha_end: float | None = None,
     ):
         self.rows = positive_int("rows", rows)
         self.cols = positive_int("cols", cols)
         self.dim = positive_int("dim", dim)
         self.alpha = positive_float("alpha", alpha)
+        # eq. 3.25 writes alpha(t): ``alpha_end`` (a named option) lets the SOM rate fall
+        # linearly from ``alpha`` to ``alpha_end`` over a training call, as sigma does;
+        # None keeps it constant
+        self.alpha_end = None if alpha_end is None else positive_float("alpha_end", alpha_end)
+        self._alpha = self.alpha
         self.alpha_lat = float(alpha_lat)
         if not np.isfinite(self.alpha_lat) or self.alpha_lat < 0:
             raise ValueError(f"alpha_lat: expected a number >= 0, got {alpha_lat!r}")
@@ -192,7 +198,7 @@ class STSa:
         a = self._settle(a_som[None, :])[0]
         best = int(np.argmin(d))
         h = np.exp(-self._grid2[best] / sigma**2)
-        self.w += (self.alpha * h)[:, None] * (x - self.w)
+        self.w += (self._alpha * h)[:, None] * (x - self.w)
         if self.alpha_lat > 0:
             s_lat = sigma if self.sigma_lat is None else self.sigma_lat
             g = np.exp(-self._grid2 / s_lat**2)
@@ -236,6 +242,9 @@ class STSa:
                 order = gen.permutation(len(X)) if shuffle else np.arange(len(X))
                 for i in order:
                     self._sigma = self._sigma_at(s, total)
+                    if self.alpha_end is not None:
+                        span = max(total - 1, 1)
+                        self._alpha = self.alpha + (self.alpha_end - self.alpha) * s / span
                     self.train_step(X[i], self._sigma)
                     s += 1
                 self.epochs_trained += 1
@@ -266,6 +275,7 @@ class STSa:
             "cols": self.cols,
             "dim": self.dim,
             "alpha": self.alpha,
+            "alpha_end": self.alpha_end,
             "alpha_lat": self.alpha_lat,
             "lam": self.lam,
             "sigma_start": self.sigma_start,

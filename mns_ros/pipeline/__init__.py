@@ -17,6 +17,8 @@ _NAMES = {
     "write_report": ".report",
     "plumbing_run": ".plumbing",
     "run_experiment": ".experiments",
+    "run_study": ".study",
+    "StudyError": ".study",
 }
 __all__ = sorted(_NAMES)
 __getattr__, __dir__ = exports(__name__, _NAMES)

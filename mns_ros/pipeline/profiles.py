@@ -32,6 +32,13 @@ epochs, the held-out fraction, and the STSa motor input (``stsa_motor``: ``mirro
 F5 activity evoked by observation, as in the live graph; or ``motor``, the robot's own
 motor code during training).
 
+Named options for loose ends (issue 15), faithful by default: ``encoding.retina_fit``
+(``all``: the retina range as the dataset holds it, fitted on every grasp including the
+held-out ones; ``train``: refitted on the train split only, held-out values clipped),
+``stsa.alpha_end`` (equal to ``stsa.alpha``: a constant SOM rate; smaller: the rate falls
+linearly to it over training, the alpha(t) of eq. 3.25), ``bal.prune=motor`` (the other
+reading of 5.3.1: only duplicate motor codes removed before BAL).
+
 Names are ``area.parameter`` (``f5.gamma``, ``bal.phase2_epochs``); ``override`` takes
 ``NAME=VALUE`` strings, as ``mns train --set`` does.
 """
@@ -49,6 +56,7 @@ PROFILES["thesis"] = {
     "level1.grasp_episodes": 0,
     "split.test_fraction": 0.25,
     "split.successful_only": True,
+    "encoding.retina_fit": "all",
     "f5.rows": 12,
     "f5.cols": 12,
     "f5.alpha": 0.3,
@@ -80,6 +88,7 @@ PROFILES["thesis"] = {
     "stsa.rows": 12,
     "stsa.cols": 12,
     "stsa.alpha": 0.1,
+    "stsa.alpha_end": 0.1,
     "stsa.alpha_lat": 0.5,
     "stsa.lam": 0.01,
     "stsa.epochs": 100,
@@ -122,11 +131,12 @@ PROFILES["quick"] = dict(
 )
 
 CHOICES = {
+    "encoding.retina_fit": ("all", "train"),
     "stsa.normalize": ("none", "sum"),
     "stsa.a_b": ("receiving", "winner"),
     "stsa.motor": ("mirror", "motor", "none"),
     "bal.init": ("fan_in", "input", "fan_in_var", "input_var"),
-    "bal.prune": ("none", "thesis", "phase1"),
+    "bal.prune": ("none", "thesis", "phase1", "motor"),
     "f5.response": ("last", "peak"),
     "stsp.response": ("last", "peak"),
 }
@@ -206,6 +216,7 @@ def validate(params: dict[str, Any]) -> None:
     ):
         need(key, params[key] >= 1, "a positive integer")
     need("bal.lam", params["bal.lam"] > 0, "a positive number")
+    need("stsa.alpha_end", params["stsa.alpha_end"] > 0, "a positive number")
     need("stsa.motor_weight", params["stsa.motor_weight"] > 0, "a positive number")
     for name, allowed in CHOICES.items():
         need(name, params[name] in allowed, f"one of {', '.join(allowed)}")

@@ -36,7 +36,7 @@ from tqdm import tqdm
 
 from .. import __version__
 from ..body import GRASPS, PERSPECTIVES
-from ..data.dataset import GraspDataset
+from ..data.dataset import GraspDataset, to_unit
 from ..files import atomic_write_json, file_sha256
 from ..models.bal import BAL
 from ..models.io import save_npz
@@ -101,6 +101,23 @@ def _select_rows(ds: GraspDataset, successful_only: bool) -> np.ndarray:
     return rows
 
 
+def refit_retina(ds: GraspDataset, rows: np.ndarray) -> GraspDataset:
+    """``encoding.retina_fit = train``: the dataset with its retina range refitted on the
+    rows ``rows`` only (the train split; camera.retina_range, as the dataset's own) and
+    every visual sequence re-mapped to [-1, 1] with it (held-out values outside it
+    clipped, as the live nodes clip)."""
+    from ..sim import camera  # noqa: PLC0415 - sim.camera loads MuJoCo
+
+    lo, hi = ds.retina_range[:, 0], ds.retina_range[:, 1]
+    raw = [lo + (np.asarray(v, dtype=np.float64) + 1.0) * 0.5 * (hi - lo) for v in ds.visual]
+    rr = camera.retina_range(np.concatenate([raw[i].reshape(-1, lo.size) for i in rows]))
+    out = ds.subset(np.arange(len(ds)))
+    out.visual = [to_unit(r, rr) for r in raw]
+    out.retina_range = rr
+    out.meta = dict(out.meta, retina_fit="train split only")
+    return out
+
+
 MEASURES = ("mse_F", "mse_B", "pat_succ_F", "pat_succ_B", "bit_succ_F", "bit_succ_B")
 
 
@@ -156,15 +173,22 @@ def _converged(hist: dict[str, np.ndarray]) -> dict:
     return {"fraction": float(final.mean()), "epoch": stats(first) if len(first) else None}
 
 
-def prune_pairs(motor_codes: np.ndarray, visual_codes: np.ndarray, rows: np.ndarray) -> np.ndarray:
+def prune_pairs(
+    motor_codes: np.ndarray, visual_codes: np.ndarray, rows: np.ndarray, visual: bool = True
+) -> np.ndarray:
     """The thesis's disambiguation (5.3.1), a named option: keep the first instance of
-    every distinct motor code, then drop instances any of whose view codes repeats a code
-    already kept. Returns the kept rows (a subset of ``rows``, in order)."""
+    every distinct motor code, then (``visual``) drop instances any of whose view codes
+    repeats a code already kept. ``visual=False`` is the other reading of the thesis (only
+    duplicate motor codes removed; identical visual codes of different motor codes stay,
+    which makes the B direction ambiguous). Returns the kept rows (a subset of ``rows``,
+    in order)."""
     seen_m, seen_v, keep = set(), set(), []
     for i in rows:
         m = tuple(motor_codes[i])
         v = [tuple(c) for c in visual_codes[i]]
-        if m in seen_m or any(c in seen_v for c in v) or len(set(v)) < len(v):
+        if m in seen_m:
+            continue
+        if visual and (any(c in seen_v for c in v) or len(set(v)) < len(v)):
             continue
         seen_m.add(m)
         seen_v.update(v)
@@ -290,6 +314,7 @@ class Level3:
     rows1: np.ndarray
     rows2: np.ndarray
     views2: tuple[int, ...]
+    phase1: BAL | None = None  # every net as after phase 1 (with ``keep_phase1``)
 
 
 def level3(
@@ -303,6 +328,7 @@ def level3(
     say: Callable[[str], None],
     durations: dict,
     views2: tuple[int, ...] | None = None,
+    keep_phase1: bool = False,
 ) -> Level3:
     """BAL, ``bal.nets`` nets at once (5.3.2): phase 1 on (motor code, self-view code)
     pairs, then phase 2 continues on (motor code, view code) pairs of ``views2`` (default:
@@ -320,10 +346,13 @@ def level3(
         init=P["bal.init"],
     )
     prune = P["bal.prune"]
-    rows1 = prune_pairs(codes.motor, codes.visual, train) if prune != "none" else train
-    rows2 = rows1 if prune == "thesis" else train
+    if prune == "none":
+        rows1 = train
+    else:
+        rows1 = prune_pairs(codes.motor, codes.visual, train, visual=prune != "motor")
+    rows2 = rows1 if prune in ("thesis", "motor") else train
     if prune != "none":
-        which = "1 and 2" if prune == "thesis" else "1"
+        which = "1" if prune == "phase1" else "1 and 2"
         say(
             f"level 3: pruning as in thesis 5.3.1 keeps {len(rows1)} of {len(train)} train "
             f"instances for phase {which}"
@@ -340,6 +369,7 @@ def level3(
     if len(test):
         ev["phase1"]["heldout"] = bal.evaluate(*codes.pairs(test))
     phase1_match = {"yF": bal.forward(X1)[1] > 0.5, "xB": bal.backward(Y1)[1] > 0.5}
+    phase1 = bal.select(np.arange(bal.n_nets)) if keep_phase1 else None
     X2, Y2 = codes.pairs(rows2, views2)
     say(
         f"level 3: BAL phase 2 on {len(X2)} (motor, view) pairs (1:{len(views2)}), "
@@ -389,7 +419,7 @@ def level3(
         f"level 3: live net {live} (train: recognition {rec_train[live]:.3f}, phase-2 patSucc B "
         f"{e2['pat_succ_B'][live]:.3f}, F {e2['pat_succ_F'][live]:.3f})"
     )
-    return Level3(bal, pf, live, h1, h2, ev, phase1_match, rec_train, rows1, rows2, views2)
+    return Level3(bal, pf, live, h1, h2, ev, phase1_match, rec_train, rows1, rows2, views2, phase1)
 
 
 def level4(
@@ -425,6 +455,7 @@ def level4(
         a_b=P["stsa.a_b"],
         normalize=P["stsa.normalize"],
         seed=seeds["stsa"],
+        alpha_end=None if P["stsa.alpha_end"] == P["stsa.alpha"] else P["stsa.alpha_end"],
     )
     stsa.meta = {"k": P["stsa.k"], "motor": motor_in, "motor_weight": P["stsa.motor_weight"]}
     # the read-out comes last: it counts what the trained STSa map does with each view
@@ -574,6 +605,8 @@ def train_run(
     ds = dataset.subset(rows)
     ds.meta = dict(ds.meta, used_rows_of_source=int(len(rows)), source_rows=int(len(dataset)))
     train, test = ds.split(P["split.test_fraction"], seeds["split"])
+    if P["encoding.retina_fit"] == "train":
+        ds = refit_retina(ds, train)
     encoding = Encoding.from_dataset(ds)
     manifest = _manifest(P, profile, seed, command, source, seeds, train, test)
     atomic_write_json(out / "run.json", manifest)
