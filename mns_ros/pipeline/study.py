@@ -11,7 +11,8 @@ weights and presentation order. Per seed, on the same split and the same codes:
   raw [-1, 1] retina sequences, each resampled to ``RESAMPLE`` frames, Euclidean, same
   perspective), ``backprop`` (a plain backpropagation net visual -> motor of BAL's sizes,
   BAL's two phases and pairs, its output k-WTA'd and read like the mirror code),
-  ``generec`` (GeneRec visual -> motor in BAL's place, the same schedule, at the lambda of
+  ``generec`` (GeneRec visual -> motor in BAL's place, on BAL's phase-2 pairs for
+  ``GENEREC_EPOCHS`` epochs - less than BAL's budget, for cost - at the lambda of
   ``GENEREC_LAMS`` best on the train split), ``chance`` (a guess drawn from the train
   split's grasp frequencies). ``overlap.<method>.<perspective>``: the shared active units
   / k of the produced motor code with the instance's own motor code (mirror, backprop,
@@ -68,7 +69,12 @@ INTERMEDIATE = (45, 135, 225, 315)
 FRACTIONS = tuple(round(0.1 * i, 1) for i in range(1, 11))
 RESAMPLE = 16
 BACKPROP_LAM = 0.2
-GENEREC_LAMS = (0.1, 0.9)
+GENEREC_LAMS = (0.3, 0.9)
+# GeneRec settles its minus phase per pattern: about 1 s an epoch on quick's sizes (576-240-
+# 256, 350 pairs), against BAL's ~0.1 s a net; it gets the phase-2 pairs for GENEREC_EPOCHS
+# epochs (a smaller budget than BAL's, said in the report) with a looser settling
+GENEREC_EPOCHS = 60
+GENEREC_SETTLE = (1e-3, 30)
 FROZEN_SEED = 7203  # the frozen test set's placement seed; used nowhere else
 ANGLES_SEED = 7204  # fresh grasps for the intermediate angles
 FROZEN_FILE = ("data", f"frozen_test_{FROZEN_SEED}.npz")
@@ -247,17 +253,13 @@ def study_seed(
 
     t1 = time.perf_counter()
     say(f"study: GeneRec baseline at lambda {', '.join(map(str, GENEREC_LAMS))}")
+    X2, Y2 = codes.pairs(bal.rows2, tuple(range(len(PERSPECTIVES))))
     best = None
     tr_rec = {}
     for lam in GENEREC_LAMS:
-        gr = GeneRec(mind.stsp.n_units, P["bal.n_h"], mind.f5.n_units, 1, lam, seeds["bal"])
-        _two_phase(
-            lambda Y, X, e, gr=gr: gr.train(Y, X, e, progress=False, measure=False),
-            codes,
-            bal.rows1,
-            bal.rows2,
-            P,
-        )
+        gr = GeneRec(mind.stsp.n_units, P["bal.n_h"], mind.f5.n_units, 1, lam, seeds["bal"],
+                     settle_tol=GENEREC_SETTLE[0], settle_max=GENEREC_SETTLE[1])  # fmt: skip
+        gr.train(Y2, X2, GENEREC_EPOCHS, progress=False, measure=False)
         rec_tr, _ = _baseline_views(mind, codes, c, train, lambda Y, gr=gr: gr.forward(Y)[0])
         tr_rec[str(lam)] = float(np.mean(list(rec_tr.values())))
         if best is None or tr_rec[str(lam)] > best[0]:
@@ -266,7 +268,12 @@ def study_seed(
     heldout["generec"], overlap["generec"] = _baseline_views(
         mind, codes, c, test, lambda Y: gr.forward(Y)[0]
     )
-    res["generec"] = {"lam": best[1], "train_recognition_by_lam": tr_rec}
+    res["generec"] = {
+        "lam": best[1],
+        "train_recognition_by_lam": tr_rec,
+        "epochs": GENEREC_EPOCHS,
+        "settle": list(GENEREC_SETTLE),
+    }
     durations["generec"] = time.perf_counter() - t1
 
     t1 = time.perf_counter()
