@@ -59,7 +59,7 @@ from . import profiles
 from .evaluate import Codes, mirror_measures, stsa_measures, stsp_nn_recognition
 from .inference import Encoding, Mind
 from .study_report import write_study_report
-from .train import _seeds, _select_rows, level2, level3, level4, refit_retina
+from .train import _seeds, _select_rows, level2, level3, level4, prune_pairs, refit_retina
 from .viewset import ViewSet, code_readout, record_view_set
 
 STUDY_VERSION = 1
@@ -314,6 +314,11 @@ def study_seed(
         "phase2_mse_B": float(np.mean(e2["mse_B"])),
         "phase2_pat_succ_F": float(np.mean(e2["pat_succ_F"])),
     }
+    res["prune_readings"] = {
+        "train": int(len(train)),
+        "thesis": int(len(prune_pairs(codes.motor, codes.visual, train))),
+        "motor": int(len(prune_pairs(codes.motor, codes.visual, train, visual=False))),
+    }
     res["heldout_by_method"] = heldout
     res["overlap_by_method"] = overlap
     if frozen is not None:
@@ -410,6 +415,11 @@ def aggregate(per_seed: list[dict], profile: str, P: dict, final: bool) -> dict:
             "phase2_pat_succ_F",
         )
     }
+    if all("prune_readings" in r for r in per_seed):
+        out["prune_readings"] = {
+            k: interval([r["prune_readings"][k] for r in per_seed])
+            for k in ("train", "thesis", "motor")
+        }
     out["durations_s"] = interval([r["durations_s"]["total"] for r in per_seed])
     if final:
         fin = [r["final"] for r in per_seed]

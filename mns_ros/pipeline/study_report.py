@@ -206,6 +206,13 @@ def markdown(study: dict) -> str:
     ]
     for k, iv in study["bal"].items():
         L.append(f"- {k}: {fmt(iv)}")
+    if "prune_readings" in study:
+        pr = study["prune_readings"]
+        L.append(
+            f"- train instances kept by the pruning readings of 5.3.1: motor and visual "
+            f"duplicates removed (`thesis`) {fmt(pr['thesis'])}, motor duplicates only "
+            f"(`motor`) {fmt(pr['motor'])}, of {fmt(pr['train'])}"
+        )
     if "final" in study:
         f = study["final"]
         L += [
