@@ -6,8 +6,11 @@
 # run_dir: the trained run the nodes load (a directory `mns train --out DIR` wrote);
 # empty = the shipped run: runs/default of the source checkout, else the installed
 # share/mns_ros/runs/default. `mns up --run DIR` overrides it for every node.
+#
+# Sections are keyed /**/NODE, so they apply in any namespace (mns up --namespace NS,
+# ros2 launch mns_ros mns.launch.py namespace:=NS).
 
-/arm_sim:
+/**/arm_sim:
   ros__parameters:
     demonstrator: true          # the other agent in the scene (its grasps are observed)
     substeps: 40                # mj_step calls per control step (40 x 2 ms = 80 ms)
@@ -16,7 +19,7 @@
     lockstep: true              # during a grasp, step once the motor has answered the last state
     lockstep_timeout: 1.0       # s to wait for that answer before stepping without it
 
-/cacla_motor:
+/**/cacla_motor:
   ros__parameters:
     run_dir: ""
     policy: ""                  # executive.npz or motor model dir; empty: the run's, else data/motor
@@ -28,7 +31,7 @@
     service_timeout: 5.0        # s
     service_retry: 1.0          # s without an answer before PlaceObject is sent again
 
-/camera:
+/**/camera:
   ros__parameters:
     run_dir: ""
     end_timeout: 3.0            # s to wait for a sequence's last keypoints after its END
@@ -36,9 +39,9 @@
     max_steps: 400              # a sequence with more inputs is abandoned
     future_tolerance: 10.0      # s a stamp may run ahead of the clock; later ones are dropped
 
-/f5:
+/**/f5:
   ros__parameters:
-    area: F5                    # fixed by the graph (mns_ros/nodes/graph.py)
+    area: F5                    # fixed by the graph (mns_ros/graph.py)
     run_dir: ""
     publish_activations: true   # SparseCode.activations = exp(-d) per unit
     activity_image: true        # f5/activity (mono8)
@@ -56,7 +59,7 @@
     checkpoint_dir: ""          # where the learned model is written; empty: nowhere
     checkpoint_every: 25        # own grasps between checkpoints
 
-/stsp:
+/**/stsp:
   ros__parameters:
     area: STSp
     run_dir: ""
@@ -76,7 +79,7 @@
     checkpoint_dir: ""          # where the learned model is written; empty: nowhere
     checkpoint_every: 25        # own grasps between checkpoints
 
-/bal_pf:
+/**/bal_pf:
   ros__parameters:
     run_dir: ""
     publish_activations: true   # x^B on f5/mirror, y^F on stsp/expected
@@ -92,7 +95,7 @@
     checkpoint_dir: ""
     checkpoint_every: 25
 
-/stsa:
+/**/stsa:
   ros__parameters:
     run_dir: ""
     recognize_from: both        # mirror, stsa or both (mns/recognition sources)

@@ -27,6 +27,7 @@ __all__ = [
     "Param",
     "Topic",
     "node",
+    "params_key",
     "select",
     "topics_of",
 ]
@@ -479,6 +480,12 @@ def node(name: str) -> NodeSpec:
         if spec.name == name:
             return spec
     raise ValueError(f"unknown node {name!r}; the graph has {', '.join(s.name for s in GRAPH)}")
+
+
+def params_key(name: str) -> str:
+    """The params file's section for node ``name``: ``/**/NAME``, so that it applies in any
+    namespace."""
+    return f"/**/{name}"
 
 
 def select(names: list[str] | tuple[str, ...] | None) -> tuple[NodeSpec, ...]:

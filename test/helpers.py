@@ -20,6 +20,7 @@ import pytest
 import yaml
 
 from mns_ros.body import PERSPECTIVES
+from mns_ros.graph import params_key
 from mns_ros.paths import default_params_file
 from mns_ros.ros.waits import poll_until
 
@@ -114,8 +115,8 @@ def fast_params(tmp: Path, **arm_sim) -> Path:
     """The default parameters with a quicker simulator and motor node: 4x real time (20 ms
     per 80 ms step), 4 home steps and 0.4 s of holding."""
     params = yaml.safe_load(open(default_params_file()))
-    params["/arm_sim"]["ros__parameters"].update({"real_time_factor": 4.0, **arm_sim})
-    params["/cacla_motor"]["ros__parameters"].update(home_steps=4, hold=0.4)
+    params[params_key("arm_sim")]["ros__parameters"].update({"real_time_factor": 4.0, **arm_sim})
+    params[params_key("cacla_motor")]["ros__parameters"].update(home_steps=4, hold=0.4)
     path = tmp / "mns.yaml"
     path.write_text(yaml.safe_dump(params))
     return path

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from mns_ros.graph import GRAPH, TOPICS, console_scripts, markdown, topics_of
+from mns_ros.graph import GRAPH, TOPICS, console_scripts, markdown, params_key, topics_of
 from mns_ros.paths import default_params_file
 
 pytestmark = pytest.mark.unit
@@ -33,10 +33,10 @@ def test_console_scripts_are_the_declared_ones():
 
 def test_params_file_sets_exactly_the_declared_parameters():
     data = yaml.safe_load(open(default_params_file()))
-    sections = {key.split("/")[-1]: value["ros__parameters"] for key, value in data.items()}
-    assert set(sections) == {s.name for s in GRAPH}
+    # keyed /**/NODE: the parameters apply in any namespace
+    assert set(data) == {params_key(s.name) for s in GRAPH}
     for spec in GRAPH:
-        assert sections[spec.name] == spec.defaults(), spec.name
+        assert data[params_key(spec.name)]["ros__parameters"] == spec.defaults(), spec.name
 
 
 def test_readme_tables_are_generated_from_the_declaration():

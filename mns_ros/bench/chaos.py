@@ -39,7 +39,7 @@ from mns_msgs.msg import GraspEvent, Keypoints
 from ..argtypes import positive_float, positive_int
 from ..body import GRASPS, PERSPECTIVES
 from ..client import GraspStatus, MnsClient
-from ..graph import GRAPH
+from ..graph import GRAPH, params_key
 from ..paths import default_params_file, shipped_run_dir
 from ..pipeline.plumbing import plumbing_run
 from ..pipeline.rundir import RunDir, RunDirError
@@ -155,8 +155,8 @@ def _run_dir(args, tmp: str) -> RunDir:
 def _params(tmp: str) -> str:
     """The default parameters, the simulator at 4x real time and a quicker motor node."""
     params = yaml.safe_load(open(default_params_file()))
-    params["/arm_sim"]["ros__parameters"]["real_time_factor"] = 4.0
-    params["/cacla_motor"]["ros__parameters"].update(home_steps=4, hold=0.4)
+    params[params_key("arm_sim")]["ros__parameters"]["real_time_factor"] = 4.0
+    params[params_key("cacla_motor")]["ros__parameters"].update(home_steps=4, hold=0.4)
     path = os.path.join(tmp, "mns.yaml")
     with open(path, "w") as f:
         yaml.safe_dump(params, f)

@@ -61,7 +61,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     q.add_argument("--no-arr", action="store_true", help="print sequences as their length only")
     q.add_argument("--no-str", action="store_true", help="print strings as their length only")
+    q.add_argument("--flow-style", action="store_true", help="print sequences in YAML's flow style")
     q.add_argument(
+        "--field", metavar="A.B", help="print only this field of each message (e.g. header.stamp)"
+    )
+    q.add_argument(
+        "-l",
         "--truncate-length",
         type=positive_int,
         default=128,
@@ -200,7 +205,7 @@ def cmd_echo(args: argparse.Namespace) -> int:
     import rclpy
 
     from ..ros.cli_node import cli_node
-    from ..ros.introspect import message_to_yaml
+    from ..ros.introspect import echo_text, select_field
     from ..ros.waits import subscription_qos
 
     topic = _absolute(args.topic)
@@ -211,17 +216,22 @@ def cmd_echo(args: argparse.Namespace) -> int:
     try:
         with cli_node("topic_echo") as node:
             msg_type = _resolve_type(node, topic, args.timeout, args.type)
+            try:
+                select_field(msg_type(), args.field)
+            except ValueError as exc:
+                raise CliError(f"--field: {exc}") from None
+            options = dict(
+                truncate_length=truncate,
+                no_arr=args.no_arr,
+                no_str=args.no_str,
+                flow_style=args.flow_style,
+            )
 
             def on_message(msg) -> None:
                 nonlocal printed
                 if wanted is not None and printed >= wanted:
                     return
-                sys.stdout.write(
-                    message_to_yaml(
-                        msg, truncate_length=truncate, no_arr=args.no_arr, no_str=args.no_str
-                    )
-                    + "---\n"
-                )
+                sys.stdout.write(echo_text(msg, args.field, **options))
                 sys.stdout.flush()
                 printed += 1
 

@@ -1,17 +1,18 @@
-"""Message introspection without ros2cli or rosidl_runtime_py (neither ships as a wheel):
-resolve a type string to its class, dump a message as ros2cli-style YAML, and choose a
-subscription QoS compatible with a topic's publishers."""
+"""Message introspection without ros2cli (no wheel of it exists): resolve a type string to
+its class, print a message as ``ros2 topic echo`` does (rosidl_runtime_py's YAML where it
+is importable, the same output from here otherwise), and fill a message from YAML data."""
 
 from __future__ import annotations
 
 import array
 import importlib
-import math
 import re
+import sys
 from typing import Any
 
 import numpy as np
 import yaml
+from rosidl_parser import definition as rosidl
 
 _TYPE_RE = re.compile(
     r"^(?P<pkg>[A-Za-z_][A-Za-z0-9_]*)/(?:(?P<kind>msg|srv|action)/)?(?P<name>[A-Z][A-Za-z0-9_]*)$"
@@ -51,68 +52,146 @@ def _is_message(value: Any) -> bool:
     return hasattr(value, "get_fields_and_field_types")
 
 
-def message_to_data(
-    msg: Any, truncate_length: int | None = 128, no_arr: bool = False, no_str: bool = False
-) -> Any:
-    """Plain dicts/lists/scalars for a message, as ros2cli's ``message_to_ordereddict``:
-    sequences longer than ``truncate_length`` end in '...'; ``no_arr`` replaces sequences by
-    a one-line description of their length."""
+class _Fields(dict):
+    """A message's fields in declaration order. Dumped as rosidl_runtime_py dumps its
+    OrderedDict: a mapping node without a style of its own, so it is block style except
+    inside a flow collection, whatever ``flow_style`` says."""
 
-    def convert(value: Any, field_type: str = "") -> Any:
-        if _is_message(value):
-            return {
-                name: convert(getattr(value, name), ftype)
-                for name, ftype in value.get_fields_and_field_types().items()
-            }
-        if isinstance(value, (list, tuple, array.array, np.ndarray, bytes)):
-            items = value.tolist() if isinstance(value, np.ndarray) else list(value)
-            if no_arr:
-                return f"<sequence type: {field_type or 'unknown'}, length: {len(items)}>"
-            shown = items if truncate_length is None else items[:truncate_length]
-            out = [convert(v) for v in shown]
-            if truncate_length is not None and len(items) > truncate_length:
-                out.append("...")
-            return out
+
+def _type_name(t: Any) -> str:
+    if isinstance(t, rosidl.BasicType):
+        return t.typename
+    if isinstance(t, rosidl.AbstractString):
+        return "string"
+    if isinstance(t, rosidl.AbstractWString):
+        return "wstring"
+    if isinstance(t, rosidl.NamedType):
+        return t.name
+    if isinstance(t, rosidl.NamespacedType):
+        return "/".join(t.namespaced_name())
+    return "unknown"
+
+
+def _sequence_summary(value: Any, t: Any) -> str:
+    """What ``--no-arr`` prints for an array or sequence field."""
+    inner = _type_name(t.value_type) if hasattr(t, "value_type") else "unknown"
+    if isinstance(t, rosidl.Array):
+        return f"<array type: {inner}[{t.size}]>"
+    if isinstance(t, rosidl.BoundedSequence):
+        return f"<sequence type: {inner}[{t.maximum_size}], length: {len(value)}>"
+    if isinstance(t, rosidl.UnboundedSequence):
+        return f"<sequence type: {inner}, length: {len(value)}>"
+    return "unknown"
+
+
+def message_to_data(
+    msg: Any, truncate_length: int | None = None, no_arr: bool = False, no_str: bool = False
+) -> Any:
+    """Plain data for a message, field for field what rosidl_runtime_py's
+    ``message_to_ordereddict`` gives (ros2 topic echo): ``byte`` values as strings of
+    their characters, sequences and strings longer than ``truncate_length`` cut and ended
+    by '...', ``no_arr``/``no_str`` replace them by a description."""
+
+    def cut(n: int) -> bool:
+        return truncate_length is not None and n > truncate_length
+
+    def convert(value: Any, t: Any = None) -> Any:
+        if isinstance(value, bytes):
+            text = "".join(chr(c) for c in value)
+            return text[:truncate_length] + "..." if cut(len(value)) else text
         if isinstance(value, str):
             if no_str:
-                return f"<string length: {len(value)}>"
-            if truncate_length is not None and len(value) > truncate_length:
-                return value[:truncate_length] + "..."
+                return f"<string length: <{len(value)}>>"
+            return value[:truncate_length] + "..." if cut(len(value)) else value
+        if isinstance(value, (list, tuple, array.array, np.ndarray)):
+            if no_arr and t is not None:
+                return _sequence_summary(value, t)
+            items = [convert(v) for v in (value[:truncate_length] if cut(len(value)) else value)]
+            items += ["..."] if cut(len(value)) else []
+            return tuple(items) if isinstance(value, tuple) else items
+        if isinstance(value, np.number):
+            return value.item()
+        if isinstance(value, (bool, float, int)):
             return value
-        if isinstance(value, (np.floating, float)):
-            return float(value)
-        if isinstance(value, (np.integer,)):
-            return int(value)
-        return value
+        return _Fields(
+            (name, convert(getattr(value, name, None), ftype))
+            for name, ftype in zip(value.get_fields_and_field_types(), value.SLOT_TYPES)
+        )
 
     return convert(msg)
 
 
-class _Dumper(yaml.SafeDumper):
-    """YAML as ros2 topic echo prints it: block style, insertion order, .nan/.inf floats."""
+class _Dumper(yaml.Dumper):
+    """PyYAML's default dumper (what ``yaml.dump`` uses in rosidl_runtime_py)."""
 
 
-def _represent_float(dumper: yaml.SafeDumper, value: float) -> yaml.Node:
-    if math.isnan(value):
-        return dumper.represent_scalar("tag:yaml.org,2002:float", ".nan")
-    if math.isinf(value):
-        return dumper.represent_scalar("tag:yaml.org,2002:float", ".inf" if value > 0 else "-.inf")
-    return dumper.represent_scalar("tag:yaml.org,2002:float", repr(value))
+def _represent_fields(dumper: yaml.Dumper, data: _Fields) -> yaml.Node:
+    pairs = [(dumper.represent_data(k), dumper.represent_data(v)) for k, v in data.items()]
+    return yaml.MappingNode("tag:yaml.org,2002:map", pairs)
 
 
-_Dumper.add_representer(float, _represent_float)
+_Dumper.add_representer(_Fields, _represent_fields)
 
 
-def message_to_yaml(msg: Any, **kwargs: Any) -> str:
-    """A YAML document for one message (without the '---' separator)."""
+def rosidl_message_to_yaml():
+    """rosidl_runtime_py's message_to_yaml where it is importable (every ROS install)."""
+    try:
+        from rosidl_runtime_py import message_to_yaml as ros  # noqa: PLC0415 - optional
+    except ImportError:
+        return None
+    return ros
+
+
+def message_to_yaml(
+    msg: Any,
+    truncate_length: int | None = None,
+    no_arr: bool = False,
+    no_str: bool = False,
+    flow_style: bool = False,
+    use_ros: bool = True,
+) -> str:
+    """One message as YAML, exactly as ``ros2 topic echo`` prints it (without the '---'):
+    rosidl_runtime_py's where it is importable (``use_ros``), else the same from here."""
+    ros = rosidl_message_to_yaml() if use_ros else None
+    if ros is not None:
+        return ros(
+            msg,
+            truncate_length=truncate_length,
+            no_arr=no_arr,
+            no_str=no_str,
+            flow_style=flow_style,
+        )
     return yaml.dump(
-        message_to_data(msg, **kwargs),
+        message_to_data(msg, truncate_length, no_arr, no_str),
         Dumper=_Dumper,
-        sort_keys=False,
-        default_flow_style=False,
-        width=2**31,
         allow_unicode=True,
+        width=sys.maxsize,
+        default_flow_style=flow_style,
     )
+
+
+def select_field(msg: Any, field: str | None) -> Any:
+    """``--field a.b``: the sub-field of a message; ValueError naming the field otherwise."""
+    if field is None:
+        return msg
+    parts = [p for p in field.split(".") if p]
+    if not parts:
+        raise ValueError(f"invalid field {field!r}: expected names separated by '.'")
+    value = msg
+    for part in parts:
+        if not _is_message(value) or part not in value.get_fields_and_field_types():
+            raise ValueError(f"invalid field {field!r}: {type(value).__name__} has no {part!r}")
+        value = getattr(value, part)
+    return value
+
+
+def echo_text(msg: Any, field: str | None = None, **options: Any) -> str:
+    """What ``ros2 topic echo [--field F]`` prints for one message, '---' line included: a
+    message (or message field) as YAML, any other field as Python prints it."""
+    value = select_field(msg, field)
+    if not _is_message(value):
+        return f"{value}\n---\n"
+    return message_to_yaml(value, **options) + "---\n"
 
 
 def _element_type(field_type: str) -> str | None:
