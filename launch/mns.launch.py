@@ -8,7 +8,9 @@ Arguments:
   run_dir:=DIR        trained run for every node that loads one (default: the file's
                       run_dir; empty there = the shipped run)
   namespace:=NS       start the whole graph in namespace NS (default: none)
-  respawn:=true       start a node again when it exits (default false)
+  respawn:=true       start a node again when it exits (default false), after
+                      respawn_delay:=S seconds (default 1.0), at most
+                      respawn_max_retries:=N times per node (default 3; -1: no limit)
 """
 
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
@@ -25,6 +27,8 @@ def _nodes(context):
     run_dir = LaunchConfiguration("run_dir").perform(context)
     namespace = LaunchConfiguration("namespace").perform(context)
     respawn = LaunchConfiguration("respawn").perform(context).lower() in ("true", "1", "yes")
+    retries = int(LaunchConfiguration("respawn_max_retries").perform(context))
+    delay = float(LaunchConfiguration("respawn_delay").perform(context))
     nodes = []
     for spec in GRAPH:
         overrides = dict(spec.fixed)
@@ -39,7 +43,8 @@ def _nodes(context):
                 output="screen",
                 parameters=[params_file, overrides],
                 respawn=respawn,
-                respawn_delay=1.0,
+                respawn_delay=delay,
+                respawn_max_retries=retries,
             )
         )
     return nodes
@@ -63,6 +68,14 @@ def generate_launch_description() -> LaunchDescription:
             ),
             DeclareLaunchArgument(
                 "respawn", default_value="false", description="restart nodes that exit"
+            ),
+            DeclareLaunchArgument(
+                "respawn_max_retries",
+                default_value="3",
+                description="restarts per node (-1: no limit)",
+            ),
+            DeclareLaunchArgument(
+                "respawn_delay", default_value="1.0", description="seconds before a restart"
             ),
             OpaqueFunction(function=_nodes),
         ]

@@ -452,3 +452,27 @@ def test_sequence_gaps_count_what_each_publisher_sent_and_never_came():
     gaps.see("/clock", None, 5)  # a middleware without numbers: nothing counted
     gaps.see("/clock", a, None)
     assert gaps.lost == {"/joint_states": 3, "/f5/code": 2}
+
+
+def test_bag_info_prints_the_layout_of_ros2_bag_info(tmp_path):
+    from mns_ros.cli.bag import ros2_bag_info
+
+    write_bag(tmp_path / "bag", episode_items(grasps=1, steps=2))
+    bag = open_bag(tmp_path / "bag")
+    lines = ros2_bag_info(bag).split("\n")
+    labels = ["Files", "Bag size", "Storage id", "ROS Distro", "Duration", "Start", "End"]
+    labels += ["Messages", "Topic information"]
+    assert lines[0] == ""  # ros2 bag info starts with an empty line
+    assert [line[:19] for line in lines[1:10]] == [f"{n + ':':<19}" for n in labels]
+    assert lines[1][19:] == bag.files[0].name
+    assert lines[4] == f"ROS Distro:        {bag.ros_distro or 'unknown'}"
+    ns = bag.duration_ns
+    assert lines[5] == f"Duration:          {ns // 10**9}.{ns % 10**9:09d}s"
+    assert lines[6].endswith(
+        f".{bag.start_ns % 10**9:09d} ({bag.start_ns // 10**9}.{bag.start_ns % 10**9:09d})"
+    )
+    topics = [line[19:] for line in lines[9:] if line[19:].startswith("Topic: ")]
+    assert [t.split(" | ")[0] for t in topics] == sorted(f"Topic: {n}" for n in bag.topics)
+    assert all(t.endswith(" | Serialization Format: cdr") for t in topics)
+    assert all(line.startswith(" " * 19) for line in lines[10 : 9 + len(topics)])
+    assert lines[-2:] == ["Service:           0", "Service information: "]

@@ -87,19 +87,61 @@ def _open(path: str):
 
 
 def _size(n: int) -> str:
-    for unit in ("B", "KiB", "MiB", "GiB"):
-        if n < 1024 or unit == "GiB":
-            return f"{n:.1f} {unit}" if unit != "B" else f"{n} B"
-        n /= 1024
-    return f"{n} B"
+    """A size as ros2 bag info prints it: bytes without decimals, else one (KiB .. TiB)."""
+    units, size, i = ("B", "KiB", "MiB", "GiB", "TiB"), float(n), 0
+    while size >= 1024 and i < 4:
+        size, i = size / 1024, i + 1
+    return f"{size:.{0 if i == 0 else 1}f} {units[i]}"
+
+
+def _seconds(ns: int) -> str:
+    return f"{ns // 1_000_000_000}.{ns % 1_000_000_000:09d}"
 
 
 def _when(ns: int) -> str:
-    s = ns / 1e9
-    return (
-        time.strftime("%b %d %Y %H:%M:%S", time.localtime(s))
-        + f".{int(ns % 1_000_000_000) // 1_000_000:03d} ({s:.3f})"
-    )
+    """A time as ros2 bag info prints it: local date and time to the nanosecond, and the
+    seconds since the epoch."""
+    t = time.localtime(ns // 1_000_000_000)
+    return time.strftime("%b %e %Y %H:%M:%S", t) + f".{ns % 1_000_000_000:09d} ({_seconds(ns)})"
+
+
+def _is_service_event(name: str, type_name: str) -> bool:
+    return name.endswith("/_service_event") and type_name.endswith("_Event")
+
+
+def ros2_bag_info(bag) -> str:
+    """The text ``ros2 bag info BAG`` prints (rosbag2's layout: fields padded to 19
+    columns, topics sorted by name, service event topics as services)."""
+    pad = " " * 19
+    topics = sorted(bag.topics.values(), key=lambda t: t.name)
+    services = [t for t in topics if _is_service_event(t.name, t.type)]
+    plain = [t for t in topics if t not in services]
+    start = bag.start_ns or 0
+    lines = ["", "Files:             " + ("\n" + pad).join(f.name for f in bag.files)]
+    lines += [
+        f"Bag size:          {_size(bag.size_bytes)}",
+        f"Storage id:        {bag.storage}",
+        f"ROS Distro:        {bag.ros_distro or 'unknown'}",
+        f"Duration:          {_seconds(bag.duration_ns)}s",
+        f"Start:             {_when(start)}",
+        f"End:               {_when(start + bag.duration_ns)}",
+        f"Messages:          {bag.message_count - sum(t.count for t in services)}",
+    ]
+    rows = [
+        f"Topic: {t.name} | Type: {t.type} | Count: {t.count} | "
+        f"Serialization Format: {t.serialization_format}"
+        for t in plain
+    ]
+    lines.append("Topic information: " + ("\n" + pad).join(rows))
+    lines.append(f"Service:           {len(services)}")
+    rows = [
+        f"Service: {t.name.removesuffix('/_service_event')} | "
+        f"Type: {t.type.removesuffix('_Event')} | Event Count: {t.count} | "
+        f"Serialization Format: {t.serialization_format}"
+        for t in services
+    ]
+    lines.append("Service information: " + ("\n" + pad + "  ").join(rows))
+    return "\n".join(lines)
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -143,27 +185,13 @@ def cmd_info(args: argparse.Namespace) -> int:
         print(json.dumps(doc, indent=2))
         return 0
     label = lambda name: f"{name + ':':<19}"
-    print(label("Files") + ", ".join(f.name for f in bag.files))
-    print(label("Bag size") + _size(bag.size_bytes))
-    print(label("Storage id") + bag.storage)
+    print(ros2_bag_info(bag))
+    # beyond ros2 bag info: whether the bag was finished, the QoS offered, its grasps
     print(label("Status") + ("finished" if bag.finished else bag.note))
-    if bag.ros_distro:
-        print(label("ROS Distro") + bag.ros_distro)
-    print(label("Duration") + f"{bag.duration_ns / 1e9:.3f}s")
-    if bag.start_ns is not None:
-        print(label("Start") + _when(bag.start_ns))
-        print(label("End") + _when(bag.end_ns))
-    print(label("Messages") + str(bag.message_count))
-    first = True
-    for t in bag.topics.values():
+    for i, t in enumerate(sorted(bag.topics.values(), key=lambda t: t.name)):
         print(
-            (label("Topic information") if first else " " * 19)
-            + f"Topic: {t.name} | Type: {t.type} | Count: {t.count} | "
-            f"Serialization Format: {t.serialization_format} | QoS: {describe(t.offered_qos)}"
+            (label("Offered QoS") if i == 0 else " " * 19) + f"{t.name}: {describe(t.offered_qos)}"
         )
-        first = False
-    if first:
-        print(label("Topic information") + "none")
     complete = sum(g.complete for g in found)
     note = "" if events in bag.topics else f" (no topic {events})"
     print(label("Grasps") + f"{len(found)} ({complete} complete){note}")

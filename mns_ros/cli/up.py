@@ -52,6 +52,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="start a node again when it exits (as launch_ros respawn); without it, a "
         "node that exits stops the whole graph with status 1",
     )
+    p.add_argument(
+        "--respawn-max-retries",
+        type=int,
+        default=3,
+        metavar="N",
+        help="with --respawn: restarts per node before the graph is stopped with status 1 "
+        "(default 3; negative: no limit)",
+    )
+    p.add_argument(
+        "--respawn-delay",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="with --respawn: seconds before a node that exited is started again (default 1)",
+    )
     p.set_defaults(func=run)
 
 
@@ -69,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
         start_and_wait,
     )
 
+    if args.respawn_delay < 0:
+        raise CliError(f"--respawn-delay must be >= 0, got {args.respawn_delay:g}")
     params = args.params or default_params_file()
     if not os.path.exists(params):
         raise CliError(f"parameters file {params} does not exist")
@@ -110,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
                     print(f"  {c.spec.name:<12} pid {c.proc.pid:<8} {c.log_path}", flush=True)
         print("all nodes up; Ctrl-C stops them", flush=True)
         started = time.monotonic()
-        respawns = Respawns()
+        respawns = Respawns(args.respawn_max_retries, args.respawn_delay)
         while not stopping:
             for c in graph.dead():
                 if not args.respawn:
@@ -118,6 +135,8 @@ def run(args: argparse.Namespace) -> int:
                 why = respawns.refuse(c)
                 if why:
                     raise CliError(f"{c.died()}; {why}", code=1)
+                if not respawns.ready(c):
+                    continue
                 new = graph.start_one(c.spec)
                 print(
                     f"node {c.spec.name} exited with status {c.proc.returncode}; started again: "

@@ -221,24 +221,35 @@ def refuse_second_graph(node, specs: Sequence[NodeSpec], namespace: str = "") ->
 
 
 class Respawns:
-    """Respawn bookkeeping: a node that keeps dying right after its start is given up."""
+    """Bounded respawn, as launch_ros's ``respawn_max_retries`` and ``respawn_delay``: a
+    node that exits is started again after ``delay`` seconds, at most ``max_retries``
+    times (negative: without limit); then it is given up."""
 
-    QUICK_S = 5.0  # a death this soon after the start counts as a failed start
-    LIMIT = 3  # failed starts in a row
-
-    def __init__(self) -> None:
-        self.started: dict[str, float] = {}
-        self.failed: dict[str, int] = {}
+    def __init__(self, max_retries: int = 3, delay: float = 1.0) -> None:
+        if delay < 0:
+            raise ValueError(f"respawn delay must be >= 0 s, got {delay:g}")
+        self.max_retries = max_retries
+        self.delay = delay
+        self.retries: dict[str, int] = {}
+        self.due: dict[str, float] = {}  # node -> when it is started again
 
     def refuse(self, child: Child) -> str | None:
+        """Why ``child``, which exited, is not started again (None: it will be, once
+        :meth:`ready` says so)."""
         name = child.spec.name
-        now = time.monotonic()
-        quick = now - self.started.get(name, -1e9) < self.QUICK_S
-        self.failed[name] = self.failed.get(name, 0) + 1 if quick else 0
-        self.started[name] = now
-        if self.failed[name] >= self.LIMIT:
-            return (
-                f"it failed {self.LIMIT} times within {self.QUICK_S:g} s of starting; "
-                f"not starting it again"
-            )
+        if name in self.due:
+            return None
+        done = self.retries.get(name, 0)
+        if 0 <= self.max_retries <= done:
+            return f"given up after {done} restart{'s' * (done != 1)} (--respawn-max-retries)"
+        self.retries[name] = done + 1
+        self.due[name] = time.monotonic() + self.delay
         return None
+
+    def ready(self, child: Child) -> bool:
+        """True once ``child``'s delay has passed (it is then started again)."""
+        name = child.spec.name
+        if time.monotonic() < self.due.get(name, float("inf")):
+            return False
+        del self.due[name]
+        return True
