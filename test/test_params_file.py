@@ -70,7 +70,7 @@ def _bad_files(tmp_path):
     shipped = yaml.safe_load(open(SHIPPED))
     unknown = dict(shipped, **{"/**/f6": {"ros__parameters": {"seed": 1}}})
     bad_param = yaml.safe_load(open(SHIPPED))
-    bad_param["/camera"]["ros__parameters"]["max_stepz"] = 3
+    bad_param["/**/camera"]["ros__parameters"]["max_stepz"] = 3
     cases = {
         "unknown_node": (yaml.safe_dump(unknown), "unknown node section '/**/f6'"),
         "unknown_param": (yaml.safe_dump(bad_param), "unknown parameter 'max_stepz'"),
