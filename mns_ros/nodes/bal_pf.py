@@ -167,11 +167,8 @@ class BalPfNode(MnsNode):
             self._mirror(msg, active, views)
 
     def _learn(self, g: dict) -> None:
-        if self.learner.learn(g["motor"], {p: g[p] for p in PERSPECTIVES}):
-            self.count("learned_grasps")
-        self.count("own_grasps")
-        if self.learner.grasps % self.p.checkpoint_every == 0:
-            self.checkpoint()
+        learned = self.learner.learn(g["motor"], {p: g[p] for p in PERSPECTIVES})
+        self.learnt(learned, self.learner.grasps)
 
     def checkpoint(self) -> None:
         if not self.p.checkpoint_dir or self.learner is None:

@@ -212,11 +212,7 @@ class MsomNode(MnsNode):
             del self.views[min(self.views)]
 
     def _learn(self, sequences: list[np.ndarray]) -> None:
-        if self.learner.learn(sequences):
-            self.count("learned_grasps")
-        self.count("own_grasps")
-        if self.learner.grasps % self.p.checkpoint_every == 0:
-            self.checkpoint()
+        self.learnt(self.learner.learn(sequences), self.learner.grasps)
 
     def checkpoint(self) -> None:
         if not self.p.checkpoint_dir or self.learner is None:

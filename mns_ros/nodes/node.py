@@ -129,6 +129,18 @@ class MnsNode(Node):
     def count(self, what: str, n: int = 1) -> None:
         self.stats[what] = self.stats.get(what, 0) + n
 
+    def learnt(self, learned: bool, grasps: int) -> None:
+        """A learning node is done with one own grasp (``learned``: it learnt from it, as
+        its stage of the schedule says); its model is written every ``checkpoint_every``."""
+        if learned:
+            self.count("learned_grasps")
+        self.count("own_grasps")
+        if grasps % self.p.checkpoint_every == 0:
+            self.checkpoint()
+
+    def checkpoint(self) -> None:
+        """Learning nodes write their model into ``checkpoint_dir`` (atomically)."""
+
     def timed(self, what: str, work: Callable[[], Any]) -> Any:
         """Run ``work``; its last and longest wall time go to /diagnostics as
         ``time/WHAT_ms_last`` and ``_ms_max`` (what a learning step costs the graph)."""

@@ -125,16 +125,14 @@ class StsaNode(MnsNode):
         n = self.learner.grasps
         if self.schedule.bal_phase(n) > 0 or m.readout is None:  # F5 fixed (or nothing yet)
             self.readout.motor(grasp, g["motor"])
-        if self.learner.learn([m.stsa_input(s, mi) for _, s, mi in views]):
-            self.count("learned_grasps")
+        learned = self.learner.learn([m.stsa_input(s, mi) for _, s, mi in views])
+        if learned:
             for p, s, mi in views:
                 self.readout.stsa(grasp, p, m.stsa(s, mi)[1])
         readout = self.readout.readout()
         if readout is not None:
             m.set_readout(readout)
-        self.count("own_grasps")
-        if self.learner.grasps % self.p.checkpoint_every == 0:
-            self.checkpoint()
+        self.learnt(learned, self.learner.grasps)
 
     def checkpoint(self) -> None:
         if not self.p.checkpoint_dir or self.learner is None or self.mind.readout is None:
