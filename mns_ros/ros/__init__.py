@@ -9,6 +9,8 @@ _NAMES = {
     "claim_domain_id": ".domain",
     "import_type": ".introspect",
     "message_to_yaml": ".introspect",
+    "NetnsError": ".netns",
+    "TwoHosts": ".netns",
     "poll_until": ".waits",
     "stamp_ns": ".stamps",
     "time_msg": ".stamps",

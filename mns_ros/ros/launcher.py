@@ -8,7 +8,7 @@ import os
 import subprocess
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 from ..graph import NodeSpec
@@ -105,7 +105,8 @@ class Child:
 class GraphProcesses:
     """``start()`` every node of ``specs``, ``wait_ready()`` until each is in the ROS graph,
     ``dead()`` for children that died, ``stop()`` them all (reverse order). ``run_dir``
-    goes to every node that loads a run; ``overrides`` are per-node parameter values."""
+    goes to every node that loads a run; ``overrides`` are per-node parameter values;
+    ``wrap(spec, argv)`` may put a node's command inside another (a network namespace)."""
 
     def __init__(
         self,
@@ -116,8 +117,10 @@ class GraphProcesses:
         env: Mapping[str, str] | None = None,
         run_dir: str | None = None,
         namespace: str = "",
+        wrap: Callable[[NodeSpec, list[str]], list[str]] | None = None,
     ):
         self.specs = tuple(specs)
+        self.wrap = wrap
         self.log_dir = log_dir
         self.params_file = params_file
         self.namespace = namespace.strip("/")
@@ -144,6 +147,8 @@ class GraphProcesses:
         log_path = os.path.join(self.log_dir, f"{spec.name}.log")
         env = dict(self.env, PYTHONUNBUFFERED="1", RCUTILS_COLORIZED_OUTPUT="0")
         argv = command(spec, self.params_file, self.overrides.get(spec.name, {}), self.namespace)
+        if self.wrap is not None:
+            argv = self.wrap(spec, argv)
         with open(log_path, "a", buffering=1) as log:
             proc = subprocess.Popen(
                 argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env
