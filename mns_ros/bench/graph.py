@@ -8,6 +8,11 @@ the same run and alternating in blocks so both see the same machine load: the sa
 hops through 3 bare rclpy relays that publish messages of the same types and sizes
 without computing anything (mns_ros.bench._relay) - the floor rclpy and DDS set.
 
+With ``--split`` the same chain also runs across two hosts: camera, stsp and bal_pf in a
+"compute" network namespace, the sender in a "robot" one, joined by a veth pair
+(mns_ros.ros.netns; DDS over UDP on that link only), so the keypoints and the mirror code
+each cross the link once (``split_latency_median_ms``, ``split_latency_p99_ms``).
+
 Real-time factor: the whole graph, with arm_sim free-running (real_time_factor 0) while
 the demonstrator grasps back to back; simulated seconds per wall second from /clock.
 
@@ -17,7 +22,10 @@ Floors (issue 6): median <= 5 ms, p99 <= 20 ms, and at most 3x the bare hops.
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
+import sys
 import tempfile
 import time
 
@@ -35,6 +43,7 @@ from ..paths import default_params_file, shipped_run_dir
 from ..pipeline.plumbing import plumbing_run
 from ..pipeline.rundir import RunDir, RunDirError
 from ..ros.launcher import GraphProcesses, start_and_wait
+from ..ros.netns import NetnsError, TwoHosts
 from ..ros.procs import start_python, stop
 from ..ros.qos import EVENTS, STREAM
 from ..ros.stamps import stamp_ns, time_msg
@@ -67,6 +76,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=10.0,
         metavar="S",
         help="seconds the real-time factor is measured over (default 10)",
+    )
+    p.add_argument(
+        "--split",
+        action="store_true",
+        help="also measure the latency across two hosts (two network namespaces joined "
+        "by a veth pair; needs the right to make them, e.g. root)",
     )
 
 
@@ -229,6 +244,51 @@ def _latency(args, rd, tmp: str) -> dict:
     )
 
 
+def _split_latency(args, rd, tmp: str) -> dict:
+    """The latency chain with the sender on the robot host and the nodes on the compute
+    host (see the module's docstring)."""
+    try:
+        hosts = TwoHosts().__enter__()
+    except NetnsError as exc:
+        raise RuntimeError(f"--split: {exc}") from None
+    env = hosts.env()
+    graph = GraphProcesses(
+        select(["camera", "stsp", "bal_pf"]),
+        os.path.join(tmp, "logs-split"),
+        default_params_file(),
+        run_dir=str(rd.path),
+        env=env,
+        wrap=lambda spec, argv: hosts.wrap("compute", argv),
+    )
+    probe = None
+    try:
+        graph.start()
+        argv = [sys.executable, "-m", "mns_ros.bench._split_probe", str(args.samples)]
+        probe = subprocess.Popen(
+            hosts.wrap("robot", argv),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+        out, err = probe.communicate(timeout=600)
+        dead = graph.dead()
+        if probe.returncode != 0 or dead:
+            why = dead[0].died() if dead else (err.strip().splitlines() or ["no output"])[-1]
+            raise RuntimeError(f"--split: {why}")
+        latencies = json.loads(out.strip().splitlines()[-1])["latencies_ms"]
+    finally:
+        if probe is not None:
+            stop(probe)
+        graph.stop()
+        hosts.remove()
+    return dict(
+        split_latency_median_ms=_percentile(latencies, 50),
+        split_latency_p99_ms=_percentile(latencies, 99),
+        split_samples=len(latencies),
+    )
+
+
 def _realtime(args, rd, tmp: str) -> dict:
     overrides = {"arm_sim": {"real_time_factor": 0.0}}
     graph = GraphProcesses(
@@ -280,6 +340,8 @@ def run(args: argparse.Namespace) -> dict:
         except RunDirError as exc:
             raise ValueError(str(exc)) from None
         result = _latency(args, rd, tmp)
+        if args.split:
+            result.update(_split_latency(args, rd, tmp))
         result.update(_realtime(args, rd, tmp))
     result.update(
         hops=HOPS,
@@ -299,7 +361,7 @@ def run(args: argparse.Namespace) -> dict:
 
 def rows(r: dict) -> list[tuple[str, str, str]]:
     ok = lambda b: "ok" if b else "BELOW FLOOR"
-    return [
+    out = [
         (
             "latency median (keypoints -> /f5/mirror)",
             f"{r['latency_median_ms']:.2f} ms",
@@ -323,6 +385,17 @@ def rows(r: dict) -> list[tuple[str, str, str]]:
             f"floor {FLOOR_RATIO:g}x: {ok(r['ratio_p99'] <= FLOOR_RATIO)}",
         ),
         ("samples per chain", str(r["samples"]), ""),
+    ]
+    if "split_latency_median_ms" in r:
+        out += [
+            (
+                "across two hosts: median",
+                f"{r['split_latency_median_ms']:.2f} ms",
+                "robot -> compute (camera, stsp, bal_pf) -> robot over a veth link, UDP",
+            ),
+            ("across two hosts: p99", f"{r['split_latency_p99_ms']:.2f} ms", ""),
+        ]
+    return out + [
         (
             "simulator real-time factor, whole graph",
             f"{r['realtime_factor']:.2f}",
