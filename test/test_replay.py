@@ -625,7 +625,7 @@ EXPECTED = {  # verb -> bag -> the fragment of its one error line (OK: the verb 
         "unfinished": OK,
     },
     "recover": {
-        "truncated": OK,
+        "truncated": "nothing to recover",  # one chunk, cut: no complete message in it
         "garbage": OK,
         "unknown_type": OK,
         "no_events": OK,
