@@ -68,6 +68,11 @@ def test_the_profile_applies_only_when_localhost_is_asked_and_no_profile_is_give
         {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"},
     ):
         assert loopback_env(other) == other
+    # a child of a process set up so, asked for another range or static peers, gets it
+    subnet = loopback_env(dict(env, ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET"))
+    assert subnet == {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+    peers = loopback_env(dict(env, ROS_STATIC_PEERS="10.0.0.2"))
+    assert peers == {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_STATIC_PEERS": "10.0.0.2"}
 
 
 @pytest.mark.graph

@@ -6,7 +6,8 @@ The Fast DDS profile the package ships (``config/dds/localhost_only.xml``: share
 UDP on 127.0.0.1 only, unicast discovery to 127.0.0.1) does the same discovery with every
 socket on loopback; the range is then SYSTEM_DEFAULT so that rmw leaves the profile's
 transports alone. Processes set up this way and plain LOCALHOST ones find each other.
-A user's own profile, static peers or another RMW are left as they are."""
+A user's own profile, static peers or another RMW are left as they are; a child asked for
+another range or static peers (the environment of a parent set up so, changed) gets it."""
 
 from __future__ import annotations
 
@@ -26,6 +27,14 @@ MARK = "MNS_DDS_LOOPBACK"  # names the profile this module set (mns check shows 
 def loopback_env(env: Mapping[str, str]) -> dict[str, str]:
     """``env`` for a process whose DDS sockets must stay on loopback (see the module)."""
     out = dict(env)
+    if out.get(MARK) and out.get(PROFILE) == LOOPBACK_PROFILE:  # set up so by a parent
+        if out.get(RANGE) == "SYSTEM_DEFAULT" and not out.get("ROS_STATIC_PEERS"):
+            return out
+        # asked for something else since (another range, static peers): undo it
+        out.pop(PROFILE)
+        out.pop(MARK)
+        if out.get(RANGE) == "SYSTEM_DEFAULT":
+            out[RANGE] = "LOCALHOST"
     if out.get(RANGE) != "LOCALHOST":
         return out
     own = ("FASTDDS_DEFAULT_PROFILES_FILE", "FASTRTPS_DEFAULT_PROFILES_FILE", "ROS_STATIC_PEERS")
