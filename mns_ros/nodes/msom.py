@@ -78,6 +78,7 @@ class MsomNode(MnsNode):
             self.learner = MapLearner(
                 self.final, schedule, self.p.replay, self.p.replay_per_grasp, self.p.seed
             )
+            self.timed("warm", self.learner.warm)  # before the first grasp, not during it
         self.views: dict[int, dict[int, np.ndarray]] = {}  # own seq -> view -> inputs
         if f5:
             self.stream = GatedStream(self, self, want=lambda ev: ev.actor == SELF)
@@ -206,7 +207,7 @@ class MsomNode(MnsNode):
         want = (0,) if self.area == "F5" else PERSPECTIVES
         if all(v in got for v in want):
             del self.views[seq]
-            self._learn([got[v] for v in want])
+            self.timed("learn", lambda: self._learn([got[v] for v in want]))
         while len(self.views) > 8:  # views of grasps that never completed
             del self.views[min(self.views)]
 

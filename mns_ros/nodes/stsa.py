@@ -56,6 +56,7 @@ class StsaNode(MnsNode):
                 m.readout = None
             schedule = Schedule(self.p.develop_grasps)
             self.learner = StsaLearner(m.stsa_map, schedule)
+            self.timed("warm", self.learner.warm)  # before the first grasp, not during it
             self.readout = ReadoutLearner(m.f5.n_units, m.stsa_map.n_units)
             self.schedule = schedule
         self.pub_code = self.publisher("stsa/code")
@@ -116,7 +117,7 @@ class StsaNode(MnsNode):
         key = what if what == "motor" else (what, int(msg.perspective))
         self.assembly.add(int(msg.sequence_id), key, active, spoil=bool(msg.missing_steps))
         for _, g in self.assembly.ready():
-            self._learn(g)
+            self.timed("learn", lambda g=g: self._learn(g))
 
     def _learn(self, g: dict) -> None:
         m, grasp = self.mind, g["info"]

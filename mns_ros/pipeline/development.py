@@ -11,7 +11,10 @@ The schedule over ``grasps`` own grasps (:class:`Schedule`, fractions of it):
   the later stages learn from do not drift;
 - BAL phase 1 (the self view, 1:1) until ``phase1_until``, phase 2 (all four views, 1:4)
   after: each grasp's pairs join a bounded replay memory, which BAL is trained on for a
-  few epochs per grasp (the many epochs of the batch schedule, spread over the grasps);
+  few epochs of ``per_grasp`` pairs per grasp, going through a small memory as many times
+  as that takes (the many epochs of the batch schedule, spread over the grasps: 1,200
+  presentations per grasp, about what phase 1's 1,200 epochs of ~40 pairs give over its
+  ~45 grasps);
 - STSa from ``stsa_from`` on, on the (STSp code, mirror code) pair of every view; the
   read-out counts what it learned from (grasp types are known for the robot's own grasps).
 
@@ -21,6 +24,7 @@ development replayed into learning nodes gives the same weights bit for bit.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,6 +123,12 @@ class MapLearner:
             m.sigma_start, m.sigma_end, self.grasps, self.schedule.maps_grasps
         )
 
+    def warm(self) -> None:
+        """Run the learning kernels once on a copy of the map (the learner is untouched), so
+        that a process's first use of numba is not the first grasp's learning step."""
+        m = copy.deepcopy(self.coder.msom)
+        msom_learn(m, np.zeros((2, m.dim)), m.sigma_start)
+
     def learn(self, sequences: list[np.ndarray]) -> bool:
         """One own grasp; True if the map learned from it (it does in the first stage)."""
         n, self.grasps = self.grasps, self.grasps + 1
@@ -159,6 +169,13 @@ class PathwayLearner:
         self.grasps = 0
         self.recent: dict[str, float] = {}
 
+    def warm(self) -> None:
+        """As :meth:`MapLearner.warm`, for the net's training and evaluation."""
+        b = copy.deepcopy(self.bal)
+        X, Y = np.zeros((1, self.n_x)), np.zeros((1, self.n_y))
+        bal_learn(b, X, Y, 1)
+        b.evaluate(X, Y)
+
     def learn(self, motor, views: dict[int, np.ndarray]) -> bool:
         n, self.grasps = self.grasps, self.grasps + 1
         phase = self.schedule.bal_phase(n)
@@ -171,7 +188,7 @@ class PathwayLearner:
             self.memory.add(pair)
         # the replay memory's own random stream is the net's: one seed reproduces it all
         for _ in range(self.epochs):
-            batch = self.memory.sample(self.per_grasp, self.bal.rng)
+            batch = self.memory.passes(self.per_grasp, self.bal.rng)
             X = np.array([p[0] for p in batch])
             Y = np.array([p[1] for p in batch])
             bal_learn(self.bal, X, Y, 1)
@@ -221,6 +238,11 @@ class StsaLearner:
         self.stsa = stsa
         self.schedule = schedule
         self.grasps = 0
+
+    def warm(self) -> None:
+        """As :meth:`MapLearner.warm`, for the map's SOM and lateral steps."""
+        s = copy.deepcopy(self.stsa)
+        stsa_learn(s, np.zeros(s.dim), s.sigma_start)
 
     def learn(self, inputs: list[np.ndarray]) -> bool:
         n, self.grasps = self.grasps, self.grasps + 1
