@@ -182,6 +182,14 @@ class Faults:
         return out + (["cpu load"] if self.load else [])
 
 
+def _saw_all(client: MnsClient, r) -> bool:
+    """Whether this client holds every input step of the grasp (a subscription of its that
+    had not matched a respawned publisher yet hears nothing, and no gap shows it)."""
+    s = r.sequence
+    visual_ok = len(s.visual()) == r.steps
+    return visual_ok and (s.actor != 0 or len(client.motor_sequence(s)) == r.steps)
+
+
 def _check(client: MnsClient, r, mind) -> str | None:
     """What differs between a complete grasp's finals and the offline pipeline's on the
     inputs this client received (None: nothing)."""
@@ -356,8 +364,8 @@ def _one(client, supervisor, faults, rng, args, mind, out, events, retina, hogs,
             for t, n in client.gaps.lost.items()
             if n > lost_before.get(t, 0)
         }
-        if lost:
-            out["unverified"] += 1
+        if lost or not _saw_all(client, r):
+            out["unverified"] += 1  # this client's own copy of the inputs is not whole
         else:
             wrong = _check(client, r, mind)
             if wrong:
