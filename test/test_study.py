@@ -208,3 +208,15 @@ def test_mns_study_writes_study_json_with_the_keys(tmp_path, mns):
         assert (out / name).stat().st_size > 0
     # the chance baseline is what a guess from the train frequencies gives
     assert saved["chance"]["heldout"]["0"]["mean"] == pytest.approx(1 / 3, abs=0.05)
+
+
+def test_study_on_a_set_shaped_unlike_the_robots(tmp_path):
+    # short sequences (4-7 steps), three instances per type: the study still measures
+    # every key, early recognition included (a fraction per step of a short grasp)
+    ds = synthetic_dataset(3, seed=2, steps=(4, 7), spread=2.0)
+    s = study.run_study(ds, "sha", "quick", tiny_params(), [0], tmp_path, progress=False,
+                        report=False)  # fmt: skip
+    assert s["seeds"] == [0]
+    assert all(len(s["early"]["curve"][d]) == len(study.FRACTIONS) for d in s["early"]["curve"])
+    assert 0 < s["early"]["stable_fraction"]["mean"] <= 1
+    assert s["prune_readings"]["motor"]["mean"] >= s["prune_readings"]["thesis"]["mean"]
