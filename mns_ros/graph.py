@@ -521,9 +521,12 @@ def markdown() -> str:
             f"| `{s.name}` | {s.summary}{extra} | {', '.join(f'`{t}`' for t in s.inputs)} | "
             f"{', '.join(f'`{t}`' for t in s.outputs)} |"
         )
-    lines += ["", "| topic | type | content |", "|---|---|---|"]
+    # the topics by type (what each carries, its QoS and publisher: docs/GRAPH.md#topics)
+    by_type: dict[str, list[str]] = {}
     for t in topics_of():
-        lines.append(f"| `{t.name}` | {t.type.replace('/msg/', '/')} | {t.content} |")
+        by_type.setdefault(t.type.replace("/msg/", "/"), []).append(f"`{t.name}`")
+    lines += ["", "| type | topics |", "|---|---|"]
+    lines += [f"| {k} | {', '.join(v)} |" for k, v in by_type.items()]
     return "\n".join(lines)
 
 
