@@ -93,7 +93,7 @@ def test_mns_topic_echo_count_and_arrays(processes, mns):
     out = mns("topic", "echo", "/test/echo_code", "--count", "3", "--no-arr", "--timeout", "30")
     assert out.returncode == 0, out.stderr
     assert out.stdout.count("---\n") == 3
-    assert "active: '<sequence type: sequence<uint16>, length: 3>'" in out.stdout
+    assert "active: '<sequence type: uint16, length: 3>'" in out.stdout  # as ros2cli
     out = mns("topic", "echo", "/test/echo_code", "--once", "--timeout", "30")
     assert "active:\n- 5\n- 17\n- 200\n" in out.stdout
     assert "- '...'" in out.stdout  # 256 activations cut at 128

@@ -12,6 +12,8 @@ import shutil
 import subprocess
 from collections.abc import Sequence
 
+from . import dds
+
 __all__ = ["NetnsError", "TwoHosts"]
 
 
@@ -86,4 +88,7 @@ class TwoHosts:
         env = dict(os.environ if base is None else base)
         env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET", FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
         env.pop("ROS_STATIC_PEERS", None)
+        if env.get(dds.MARK):  # the loopback-only profile (mns_ros.ros.dds) cannot cross a link
+            env.pop(dds.PROFILE, None)
+            env.pop(dds.MARK, None)
         return env
