@@ -10,7 +10,6 @@ import os
 import signal
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 from builtin_interfaces.msg import Time
@@ -25,7 +24,6 @@ from mns_ros.ros.qos import EVENTS, STREAM
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
-FLOOD = str(Path(__file__).with_name("flood.py"))
 GRASP_TIMEOUT = 120.0
 OBSERVED = ("stsp", "mirror", "stsa")
 
@@ -143,10 +141,13 @@ def test_a_flood_of_malformed_input_leaves_finals_right_or_marked(
     log = open(tmp_path / "flood.log", "w")
     flood = processes(
         sys.executable,
-        FLOOD,
+        "-m",
+        "mns_ros.bench.flood",
         "retina-nan",
         "/stsp/input",
         str(n),
+        "--reader",
+        "stsp",
         stdout=log,
         stderr=subprocess.STDOUT,
     )

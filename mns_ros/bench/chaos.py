@@ -324,7 +324,7 @@ def _one(client, supervisor, faults, rng, args, mind, out, events, retina, hogs,
             kind, topic = faults.flood
             count = 1 if kind == "oversized" else args.flood_size
             floods.append(
-                start_python(["mns_ros.bench._flood", kind, client.topic(topic), str(count)])
+                start_python(["mns_ros.bench.flood", kind, client.topic(topic), str(count)])
             )
             out["floods"] += 1
         if faults.stamps and "stamps" not in faults.done and seen >= 3:
