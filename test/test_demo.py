@@ -35,6 +35,12 @@ def test_demo_runs_end_to_end_and_reports_every_perspective(demo_recording, grap
         assert line in out.stdout
     for r in rows:  # the overlap is of the final mirror code with the true motor code
         assert len(r["mirror"]) == 16 and r["overlap"] == len(set(r["mirror"]) & set(r["motor"]))
+    for r in rows:  # early recognition read live from the per-step recognitions
+        assert 0 < r["stable_fraction"] <= 1, r
+        if r["mirror_ok"]:  # right at the end: right from some step on, up to the last
+            assert r["stable_step"] is not None and r["stable_step"] <= r["steps"], r
+    assert 0 < result["accuracy"]["observed"]["stable_fraction"] <= 1
+    assert "right from" in out.stdout
     # --record: a finished bag (test_replay.py replays it)
     assert result["bag"]["path"] == str(demo_recording.bag) and result["bag"]["messages"] > 0
     assert f"to {demo_recording.bag} (finished" in out.stdout

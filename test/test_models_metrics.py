@@ -50,3 +50,12 @@ def test_invariance_and_purity():
     assert inv["all_same"] == 0.5 and inv["pairwise"] == pytest.approx((6 + 2) / 12)
     assert M.label_purity(np.array([5, 5, 7, 7]), np.array([0, 0, 1, 1])) == 1.0
     assert M.label_purity(np.array([5, 5, 5, 7]), np.array([0, 1, 1, 1])) == 0.75
+
+
+def test_stable_step_is_where_the_last_run_of_right_answers_begins():
+    assert M.stable_step([True, True, True]) == 1
+    assert M.stable_step([False, True, False, True, True]) == 4
+    assert M.stable_step([True, True, False]) is None  # wrong at the end: never stable
+    assert M.stable_step([]) is None
+    with pytest.raises(ValueError, match="one bool per step"):
+        M.stable_step([[True]])

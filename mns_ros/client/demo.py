@@ -27,6 +27,7 @@ import numpy as np
 from ..bags.recorder import BackgroundRecording
 from ..body import ACTORS, GRASPS, PERSPECTIVES
 from ..graph import GRAPH, topics_of
+from ..models.metrics import stable_step
 from ..paths import default_params_file
 from ..pipeline.rundir import RunDir
 from ..ros.dds import apply_loopback
@@ -136,6 +137,8 @@ def _row(r: GraspResult, g: DemoGrasp, live: Live) -> dict:
     overlap = len(set(mirror) & set(true or []))
     rec_m, rec_s = GRASPS.index(r.recognized["mirror"]), GRASPS.index(r.recognized["stsa"])
     final_mirror = s.final("mirror")
+    right = _right_per_step(s, g.grasp)
+    stable = stable_step(right)
     return {
         "actor": g.actor,
         "grasp": g.grasp,
@@ -153,7 +156,21 @@ def _row(r: GraspResult, g: DemoGrasp, live: Live) -> dict:
         "recognised_mirror": rec_m,
         "recognised_stsa": rec_s,
         "timings": {k: round(v, 3) for k, v in r.timings.items()},
+        # early recognition, live: from this step on the mirror recognition stays right
+        "stable_step": stable,
+        "stable_fraction": None if not right else (stable or len(right)) / len(right),
     }
+
+
+def _right_per_step(s, grasp: int) -> list[bool]:
+    """Was the recognition from the mirror code right after each step (/mns/recognition,
+    in step order)?"""
+    by_step = {
+        int(m.step): int(m.grasp) == grasp
+        for m in s.recognitions
+        if m.source == "mirror" and not m.final
+    }
+    return [by_step[k] for k in sorted(by_step)]
 
 
 def _line(row: dict) -> str:
@@ -162,8 +179,16 @@ def _line(row: dict) -> str:
         f"  {row['steps']:>2} steps  overlap {row['overlap']:>2}/{row['k']}  "
         f"mirror: {GRASPS[row['recognised_mirror']]:<10}{ok_m}  "
         f"STSa: {GRASPS[row['recognised_stsa']]:<10}{ok_s}  "
-        f"(grasp {'held' if row['success'] else 'not held'})"
+        f"{_stable(row)}  (grasp {'held' if row['success'] else 'not held'})"
     )
+
+
+def _stable(row: dict) -> str:
+    if row.get("stable_fraction") is None:
+        return "right from: -"
+    if row["stable_step"] is None:
+        return "right from: never"
+    return f"right from {100 * row['stable_fraction']:.0f} %"
 
 
 def groups(rows: list[dict]) -> list[tuple[str, str, list[dict]]]:
@@ -186,16 +211,24 @@ def accuracy(rows: list[dict]) -> dict:
             "mirror": sum(r["mirror_ok"] for r in rs) / len(rs),
             "stsa": sum(r["stsa_ok"] for r in rs) / len(rs),
             "overlap": sum(r["overlap"] for r in rs) / len(rs),
+            # the mean fraction of the grasp seen when the mirror recognition becomes and
+            # stays right (never: all of it, as in mns study)
+            "stable_fraction": _mean([r.get("stable_fraction") for r in rs]),
         }
         for key, _, rs in groups(rows)
     }
+
+
+def _mean(values: list) -> float | None:
+    known = [v for v in values if v is not None]
+    return sum(known) / len(known) if known else None
 
 
 def summary(rows: list[dict]) -> str:
     """The accuracy table the demo prints."""
     lines = [
         f"{'perspective':<13}{'grasps':>7}{'mirror recognised':>20}{'STSa recognised':>18}"
-        f"{'mirror overlap':>16}"
+        f"{'mirror overlap':>16}{'right from':>12}"
     ]
     acc = accuracy(rows)
     for key, label, rs in groups(rows):
@@ -205,8 +238,9 @@ def summary(rows: list[dict]) -> str:
             f"{m}/{n} {100 * m / n:.0f} %",
             f"{s}/{n} {100 * s / n:.0f} %",
             f"{a['overlap']:.1f}/{rs[0]['k']}",
+            "-" if a["stable_fraction"] is None else f"{100 * a['stable_fraction']:.0f} %",
         )
-        lines.append(f"{label:<13}{n:>7}{cells[0]:>20}{cells[1]:>18}{cells[2]:>16}")
+        lines.append(f"{label:<13}{n:>7}{cells[0]:>20}{cells[1]:>18}{cells[2]:>16}{cells[3]:>12}")
     return "\n".join(lines)
 
 

@@ -16,6 +16,10 @@ lies in the same half of [0, 1] as its target (threshold 0.5):
 Invariance measures for STSa (the thesis judged invariance by eye, Fig. 5.21b):
 - perspective_invariance: how often the perspectives of one grasp instance share a winner;
 - label_purity: how well a map's units separate labels (grasp types).
+
+Early recognition (MNS-family models are judged by how early they recognise a grasp):
+- stable_step: the step from which a recognition read after every step is right to the
+  end of the sequence.
 """
 
 from __future__ import annotations
@@ -124,3 +128,16 @@ def label_purity(winners, labels) -> float:
     counts = np.zeros((w_idx.max() + 1, y_idx.max() + 1), dtype=np.int64)
     np.add.at(counts, (w_idx, y_idx), 1)
     return float(counts.max(axis=1).sum() / w.size)
+
+
+def stable_step(right) -> int | None:
+    """The step (1-based) from which ``right`` (one bool per step of a sequence: was the
+    recognition read after that step right?) stays True to the end; None when the last
+    step is wrong (never stable) or the sequence is empty."""
+    r = np.asarray(right, dtype=bool)
+    if r.ndim != 1:
+        raise ValueError(f"right: expected one bool per step, got shape {r.shape}")
+    if not r.size or not r[-1]:
+        return None
+    wrong = np.flatnonzero(~r)
+    return int(wrong[-1]) + 2 if wrong.size else 1

@@ -55,6 +55,7 @@ from ..data.dataset import GraspDataset
 from ..files import atomic_write_json, file_sha256
 from ..models.backprop import BackpropNet
 from ..models.generec import GeneRec
+from ..models.metrics import stable_step
 from . import profiles
 from .evaluate import Codes, mirror_measures, stsa_measures, stsp_nn_recognition
 from .inference import Encoding, Mind
@@ -176,13 +177,8 @@ def early_recognition(mind: Mind, ds: GraspDataset, c: Codes, rows: np.ndarray) 
             curve[str(deg)].append(right[at].astype(float))
             ov_curve[str(deg)].append(np.array(ov)[at])
             half[str(deg)].append(float(right[max(int(math.ceil(0.5 * T)) - 1, 0)]))
-            wrong = np.flatnonzero(~right)
-            if not len(wrong):
-                stable[str(deg)].append(1.0 / T)
-            elif wrong[-1] == T - 1:
-                stable[str(deg)].append(1.0)
-            else:
-                stable[str(deg)].append((wrong[-1] + 2) / T)
+            step = stable_step(right)
+            stable[str(deg)].append(1.0 if step is None else step / T)  # never: all of it
     return {
         "stable_fraction": float(np.mean([v for d in stable.values() for v in d])),
         "stable_fraction_by": {d: float(np.mean(v)) for d, v in stable.items()},
