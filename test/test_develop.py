@@ -53,6 +53,10 @@ def test_every_node_learns_every_grasp_into_a_run_like_any_other(development, mn
     # probes at the four trained perspectives: above chance (1/3) taken together
     final = [result["final"][str(p)] for p in (0, 90, 180, 270)]
     assert np.mean(final) > 1 / 3 + 0.1, result["curve"]
+    # and every held-out instance of the base run, through the developed models
+    heldout = result["heldout"]["live"]
+    assert sorted(heldout, key=int) == ["0", "90", "180", "270"]
+    assert np.mean(list(heldout.values())) > 1 / 3 + 0.1, heldout
 
 
 def test_a_replayed_development_learns_the_same_weights_bit_for_bit(development, mns, tmp_path):

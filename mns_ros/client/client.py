@@ -187,6 +187,15 @@ class MnsClient:
         names = [s.name for s in GRAPH] if names is None else list(names)
         return [f"{self.namespace}/{n}" if self.namespace else n for n in names]
 
+    def value(self, key: str, names: Iterable[str]) -> dict[str, str | None]:
+        """One value of each node's latest /diagnostics (``learn/grasps``): node (as
+        named in ``names``) -> the value, None while the node has not said it."""
+        names = list(names)
+        return {
+            n: self.diagnostics.get(full, {}).get(key)
+            for n, full in zip(names, self.node_names(names), strict=True)
+        }
+
     def lost(self, names: Iterable[str] | None = None) -> dict[str, int]:
         """Messages the nodes (per their /diagnostics) and this client counted lost on the
         way from their publishers: ``NODE/TOPIC`` (``client/TOPIC``) -> count, nonzero only."""

@@ -48,7 +48,15 @@ from .client import ClientError, MnsClient
 from .demo import DemoError
 from .plan import plan
 
-__all__ = ["INTERMEDIATE", "LEARNING_NODES", "DevelopOptions", "develop", "learning_params"]
+__all__ = [
+    "INTERMEDIATE",
+    "LEARNING_NODES",
+    "DevelopOptions",
+    "develop",
+    "heldout_recognition",
+    "learning_params",
+    "learnt_grasps",
+]
 
 INTERMEDIATE = (45, 135, 225, 315)
 LEARNING_NODES = ("f5", "stsp", "bal_pf", "stsa")
@@ -160,10 +168,8 @@ def develop(opt: DevelopOptions, say: Callable[[str], None] = print) -> dict:
             learned = _wait_learned(client, len(own), say)
             lost = client.lost()
             learn_ms = {
-                name: float(client.diagnostics.get(full, {}).get("time/learn_ms_max", "nan"))
-                for name, full in zip(
-                    LEARNING_NODES, client.node_names(LEARNING_NODES), strict=True
-                )
+                n: float(v or "nan")
+                for n, v in client.value("time/learn_ms_max", LEARNING_NODES).items()
             }
             say(
                 "longest learning step: "
@@ -197,9 +203,16 @@ def develop(opt: DevelopOptions, say: Callable[[str], None] = print) -> dict:
         "base_run": str(opt.base.path),
         "learning": learning_params(opt),
     }
+    # the same evaluation at a finer grain than the probes: every held-out instance of the
+    # base run's dataset, every trained view, offline through each run's models
+    result["heldout"] = {"live": heldout_recognition(opt.base, rd.mind())}
     if opt.offline:
         say("the same grasps offline (mns train --from-bag, the quick profile) ...")
-        result["offline"] = _offline(opt, dataset, curve[-1], say)
+        result["offline"], offline_mind = _offline(opt, dataset, curve[-1], say)
+        result["heldout"]["offline"] = heldout_recognition(opt.base, offline_mind)
+    for name, rec in result["heldout"].items():
+        shown = "  ".join(f"{v}: {r:.2f}" for v, r in rec.items())
+        say(f"{name}, the base run's held-out instances ({opt.base.path.name}): {shown}")
     atomic_write_json(opt.out / "develop.json", result)
     _figure(result, opt.out / "learning_curve.png")
     return result
@@ -238,18 +251,16 @@ def _probe_round(client: MnsClient, probes, grasps: int, say, opt, intermediate=
 
 
 # --- progress --------------------------------------------------------------------------------
-def _learned(client: MnsClient) -> dict[str, int]:
-    return {
-        name: int(client.diagnostics.get(full, {}).get("learn/grasps", -1))
-        for name, full in zip(LEARNING_NODES, client.node_names(LEARNING_NODES), strict=True)
-    }
+def learnt_grasps(client: MnsClient) -> dict[str, int]:
+    """Own grasps each learning node has learnt, per its /diagnostics (-1: not heard)."""
+    return {n: int(v or -1) for n, v in client.value("learn/grasps", LEARNING_NODES).items()}
 
 
 def _wait_learned(client: MnsClient, n: int, say, timeout: float = 60.0) -> dict[str, int]:
     """Wait until every learning node has learnt the ``n`` complete own grasps (learning
     trails the grasps by its compute time); say which did not, and how many they learnt."""
-    client.poll(lambda: min(_learned(client).values()) >= n, timeout)
-    learned = _learned(client)
+    client.poll(lambda: min(learnt_grasps(client).values()) >= n, timeout)
+    learned = learnt_grasps(client)
     short = [f"{k} {v}" for k, v in learned.items() if v < n]
     if short:
         say(f"mns develop: not every node learnt all {n} own grasps: {', '.join(short)}")
@@ -407,6 +418,18 @@ def _offline(opt: DevelopOptions, dataset, probe: Probe, say) -> dict:
             right.setdefault(str(v), []).append(mind.observe(visual).grasp_mirror == grasp)
     out = {v: float(np.mean(r)) for v, r in sorted(right.items(), key=lambda kv: int(kv[0]))}
     say("offline on the same grasps: " + "  ".join(f"{v}: {r:.2f}" for v, r in out.items()))
+    return out, mind
+
+
+def heldout_recognition(base: RunDir, mind) -> dict[str, float]:
+    """Recognition from the mirror code of every held-out instance of ``base``'s dataset
+    at each trained perspective, by ``mind`` (a developed run's or its offline twin's)."""
+    ds = base.dataset()
+    _, test = base.split()
+    out = {}
+    for p, deg in enumerate(PERSPECTIVES):
+        right = [mind.observe(ds.visual[i][p]).grasp_mirror == ds.grasp[i] for i in test]
+        out[str(deg)] = float(np.mean(right))
     return out
 
 
@@ -418,19 +441,19 @@ def _figure(result: dict, path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     curve = result["curve"]
+    offline = result.get("offline") or {}
     for v in PERSPECTIVES:
         xs = [p["grasps"] for p in curve if str(v) in p["recognition"]]
         ys = [p["recognition"][str(v)] for p in curve if str(v) in p["recognition"]]
-        ax.plot(xs, ys, marker="o", label=f"{v} deg")
-    for r in (result.get("offline") or {}).values():
-        ax.axhline(r, ls=":", lw=0.8, color="grey")
+        (line,) = ax.plot(xs, ys, marker="o", label=f"{v} deg")
+        if str(v) in offline:  # the offline run on the same grasps, at the end
+            ax.plot([result["grasps"]], [offline[str(v)]], "x", ms=9, color=line.get_color())
     ax.axhline(1 / 3, ls="--", lw=0.8, color="k", label="chance")
     ax.set_xlabel("own grasps experienced")
     ax.set_ylabel("probe recognition from the mirror code")
     ax.set_ylim(0, 1.05)
-    ax.set_title(
-        "the mirror system developing live (dotted: offline on the same grasps)", fontsize=9
-    )
+    title = "the mirror system developing live"
+    ax.set_title(title + (" (x: offline on the same grasps)" if offline else ""), fontsize=9)
     ax.legend(fontsize=7, ncol=3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

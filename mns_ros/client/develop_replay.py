@@ -25,7 +25,7 @@ from ..pipeline.rundir import RunDir, RunDirError
 from ..ros.launcher import GraphProcesses, GraphStartError, default_log_dir, start_and_wait
 from .client import ClientError, MnsClient
 from .demo import DemoError
-from .develop import LEARNING_NODES
+from .develop import LEARNING_NODES, learnt_grasps
 
 __all__ = ["MODEL_FILES", "REPLAYED_TOPICS", "replay_development", "same_model"]
 
@@ -121,15 +121,8 @@ def replay_development(
                 raise DemoError(f"the playback did not end within {expected:.0f} s")
             if "error" in played:
                 raise DemoError(f"playback failed: {played['error']}")
-            names = client.node_names(LEARNING_NODES)
-
-            def learned() -> bool:
-                return all(
-                    int(client.diagnostics.get(n, {}).get("learn/grasps", -1)) >= own for n in names
-                )
-
-            if not client.poll(learned, 60.0):
-                counts = {n: client.diagnostics.get(n, {}).get("learn/grasps") for n in names}
+            if not client.poll(lambda: min(learnt_grasps(client).values()) >= own, 60.0):
+                counts = learnt_grasps(client)
                 raise DemoError(f"the nodes did not learn all {own} own grasps: {counts}")
             lost = client.lost(REPLAY_NODES)
     finally:
