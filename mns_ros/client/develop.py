@@ -442,10 +442,11 @@ def _figure(result: dict, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     curve = result["curve"]
     offline = result.get("offline") or {}
-    for v in PERSPECTIVES:
+    styles = zip(PERSPECTIVES, ("-", "--", "-.", ":"), ("o", "s", "^", "D"), (9, 7, 5, 4))
+    for v, ls, marker, ms in styles:  # lines often coincide: each its own dash and marker
         xs = [p["grasps"] for p in curve if str(v) in p["recognition"]]
         ys = [p["recognition"][str(v)] for p in curve if str(v) in p["recognition"]]
-        (line,) = ax.plot(xs, ys, marker="o", label=f"{v} deg")
+        (line,) = ax.plot(xs, ys, ls=ls, marker=marker, ms=ms, label=f"{v} deg")
         if str(v) in offline:  # the offline run on the same grasps, at the end
             ax.plot([result["grasps"]], [offline[str(v)]], "x", ms=9, color=line.get_color())
     ax.axhline(1 / 3, ls="--", lw=0.8, color="k", label="chance")
