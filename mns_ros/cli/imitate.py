@@ -92,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
             )
     except DemoError as exc:
         raise CliError(str(exc), code=exc.code) from None
+    if not trials:
+        raise CliError(f"{rd.path}: no held-out instances to demonstrate")
     s = summary(trials)
     print("\nimitation (the grasp performed is the grasp shown, and it held) per perspective:")
     for v, share in s["imitation"].items():

@@ -45,7 +45,7 @@ def imitate(
     their recorded placements) from each perspective, each imitated."""
     mind = rd.mind()
     live = Live(client, mind, tty=False)
-    shows = [g for g in plan(rd, instances, own=0) if g.perspective in perspectives]
+    shows = plan(rd, instances, own=0, perspectives=tuple(perspectives))
     trials = []
     for g in shows:
         shown = GRASPS[g.grasp]

@@ -24,11 +24,12 @@ class DemoGrasp:
     label: str
 
 
-def plan(rd: RunDir, instances: int, own: int = 1) -> list[DemoGrasp]:
+def plan(rd: RunDir, instances: int, own: int = 1, perspectives=PERSPECTIVES) -> list[DemoGrasp]:
     """The grasps of the demo: the robot's own first (``own`` rounds of one per type,
     random placements), then the demonstrator's held-out instances (``instances`` per type,
-    0: all), each from every perspective. Placements are the held-out rows' recorded ones
-    (dataset metadata), so the demonstrator repeats grasps the model never trained on."""
+    0: all), each from every one of ``perspectives`` (the trained four by default; the
+    camera turns to any angle). Placements are the held-out rows' recorded ones (dataset
+    metadata), so the demonstrator repeats grasps the model never trained on."""
     ds = rd.dataset()
     _, test = rd.split()
     placements = ds.meta.get("placements") or []
@@ -40,7 +41,7 @@ def plan(rd: RunDir, instances: int, own: int = 1) -> list[DemoGrasp]:
     for r in chosen:
         pl = placements[r] if r < len(placements) else None
         placement = (pl["xy"][0], pl["xy"][1], pl["size"], pl["yaw"]) if pl else None
-        for p in PERSPECTIVES:
+        for p in perspectives:
             out.append(DemoGrasp(1, int(ds.grasp[r]), p, placement, f"held-out #{r}"))
     return out
 
