@@ -41,13 +41,14 @@ def test_train_evaluate_report_from_a_dataset_file(mns, dataset_file, tmp_path):
         str(out),
         "--seed",
         "5",
-        "--quiet",
         "--no-report",
         *SET,
         timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
     assert "phase 1 patSucc" in proc.stdout and "held-out recognition" in proc.stdout
+    # into a pipe: the stage lines, no progress bars
+    assert "mns train: level 2" in proc.stderr and "epoch/s" not in proc.stderr, proc.stderr
     man = json.loads((out / "run.json").read_text())
     assert man["seed"] == 5 and "--dataset" in man["command"] and man["dataset"]["kind"] == "file"
     assert len(man["dataset"]["sha256"]) == 64 and man["parameters"]["bal.phase1_epochs"] == 800

@@ -8,6 +8,7 @@ import json
 import time
 
 from ._errors import CliError
+from ._progress import bars
 
 ORDER = 61
 
@@ -270,7 +271,7 @@ def cmd_recover(args: argparse.Namespace) -> int:
     from ..bags.recover import recover_bag
 
     try:
-        old, new = recover_bag(args.bag, args.output, args.storage, progress=True)
+        old, new = recover_bag(args.bag, args.output, args.storage, progress=bars())
     except (BagError, ValueError) as exc:
         raise CliError(str(exc)) from None
     print(f"read {args.bag}: {old.note}")

@@ -8,6 +8,7 @@ import os
 
 from ..argtypes import positive_int
 from ._errors import CliError
+from ._progress import bars
 
 ORDER = 25
 DEFAULT_MODEL = os.path.join("data", "motor")
@@ -102,7 +103,10 @@ def run_generate(args: argparse.Namespace) -> int:
     except ModelFileError as exc:
         raise CliError(f"{exc} (train one with: mns motor train --out DIR)") from None
     with tqdm(
-        total=args.instances * len(GRASPS), desc="grasps", unit="grasp", disable=args.quiet
+        total=args.instances * len(GRASPS),
+        desc="grasps",
+        unit="grasp",
+        disable=not bars(args.quiet),
     ) as bar:
         ds = generate(
             policy,

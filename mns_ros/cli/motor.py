@@ -8,6 +8,7 @@ import os
 
 from ..argtypes import positive_int
 from ._errors import CliError
+from ._progress import bars
 
 ORDER = 20
 
@@ -78,7 +79,7 @@ def run_train(args: argparse.Namespace) -> int:
     s = train(
         Profile(args.reach_episodes, args.episodes, args.seed, args.grasp_cacla),
         args.out,
-        progress=not args.quiet,
+        progress=bars(args.quiet),
     )
     last = s["grasp_curve"][-1] if s["grasp_curve"] else {}
     print(
@@ -100,7 +101,7 @@ def run_eval(args: argparse.Namespace) -> int:
         policy = load_policy(args.model)
     except ModelFileError as exc:
         raise CliError(str(exc)) from None
-    result = evaluate(policy, args.trials, args.seed, progress=not args.json)
+    result = evaluate(policy, args.trials, args.seed, progress=bars(args.json))
     if args.json:
         print(json.dumps(result))
     else:

@@ -10,6 +10,7 @@ import sys
 
 from ..argtypes import positive_int
 from ._errors import CliError
+from ._progress import bars
 
 ORDER = 21
 
@@ -77,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
         params = profiles.override(profiles.get(args.profile), args.overrides)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    progress = not args.quiet and sys.stderr.isatty()
+    progress = bars(args.quiet)
     say = (lambda m: None) if args.quiet else (lambda m: print(f"mns study: {m}", file=sys.stderr))
     out = Path(args.out)
     try:

@@ -7,6 +7,7 @@ import argparse
 import sys
 
 from ._errors import CliError
+from ._progress import bars
 
 ORDER = 20
 
@@ -106,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
                     out=work,
                     params=params,
                     seed=args.seed,
-                    progress=not args.quiet,
+                    progress=bars(args.quiet),
                     log=log,
                 )
             train_run(
@@ -117,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
                 command=command_line(),
                 source=source,
                 profile=args.profile,
-                progress=not args.quiet,
+                progress=bars(args.quiet),
                 log=log,
                 report=not args.no_report,
                 prepared=True,
