@@ -1,12 +1,11 @@
 """A flooding process, for ``mns bench chaos`` and the field tests: publishes COUNT
 malformed messages of one kind on one topic, then waits until they are acknowledged.
 
-    python -m mns_ros.bench.flood KIND TOPIC COUNT [--reader NODE] [--rate HZ]
+    python -m mns_ros.bench.flood KIND TOPIC COUNT [--reader NODE]
 
 It starts once the topic has a subscriber or, with ``--reader``, once NODE's subscription
 and every other one discovered by then are matched: a message sent before a reader is
-matched never reaches it, and nobody could account for it. It sends as fast as it can, or
-at HZ.
+matched never reaches it, and nobody could account for it. It sends as fast as it can.
 
 KIND: ``retina-nan`` (Keypoints with NaN retina), ``retina-short`` (39 values),
 ``joints-nan`` (JointState with NaN angles), ``code-large`` (a SparseCode unit outside
@@ -51,7 +50,6 @@ def main(argv=None) -> int:
     p.add_argument("topic")
     p.add_argument("count", type=int)
     p.add_argument("--reader", help="wait until this node's subscription is matched")
-    p.add_argument("--rate", type=float, default=0.0, help="messages per second (0: at once)")
     a = p.parse_args(argv)
     rclpy.init()
     node = rclpy.create_node("bench_flood")
@@ -74,8 +72,6 @@ def main(argv=None) -> int:
         rclpy.spin_once(node, timeout_sec=0.05)
     for _ in range(a.count):
         pub.publish(msg)
-        if a.rate > 0:
-            time.sleep(1.0 / a.rate)
     pub.wait_for_all_acked(Duration(seconds=30))
     print(f"sent {a.count}", flush=True)
     node.destroy_node()

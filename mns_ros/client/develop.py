@@ -40,7 +40,7 @@ from ..graph import GRAPH, topics_of
 from ..models.io import save_npz
 from ..paths import default_params_file
 from ..pipeline import profiles
-from ..pipeline.evaluate import Codes, assoc_stats, evaluate_mind
+from ..pipeline.evaluate import Codes, assoc_stats, evaluate_mind, mirror_measures
 from ..pipeline.rundir import CURVES_KIND, CURVES_VERSION, FILES, FORMAT_VERSION, RunDir
 from ..pipeline.train import train_run
 from ..ros.launcher import GraphProcesses, GraphStartError, default_log_dir, start_and_wait
@@ -423,14 +423,11 @@ def _offline(opt: DevelopOptions, dataset, probe: Probe, say) -> dict:
 
 def heldout_recognition(base: RunDir, mind) -> dict[str, float]:
     """Recognition from the mirror code of every held-out instance of ``base``'s dataset
-    at each trained perspective, by ``mind`` (a developed run's or its offline twin's)."""
-    ds = base.dataset()
+    at each trained perspective, by ``mind`` (a developed run's or its offline twin's):
+    ``mns evaluate``'s held-out measure, on another run's models."""
     _, test = base.split()
-    out = {}
-    for p, deg in enumerate(PERSPECTIVES):
-        right = [mind.observe(ds.visual[i][p]).grasp_mirror == ds.grasp[i] for i in test]
-        out[str(deg)] = float(np.mean(right))
-    return out
+    m = mirror_measures(Codes(mind, base.dataset()), test)
+    return {str(d): m[str(d)]["recognition"] for d in PERSPECTIVES}
 
 
 def _figure(result: dict, path: Path) -> None:
