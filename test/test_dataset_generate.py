@@ -4,10 +4,13 @@ import numpy as np
 import pytest
 
 from mns_ros.body import GRASPS
-from mns_ros.data.dataset import GraspDataset
+from mns_ros.data.dataset import GraspDataset, to_unit
 from mns_ros.motor import executive as ex
-from mns_ros.pipeline.generate import build_dataset, generate, record_instances
+from mns_ros.motor.episode import run_grasp
+from mns_ros.pipeline.generate import build_dataset, generate, record_instances, recorded_starts
+from mns_ros.sim.arm import ArmSim
 from mns_ros.sim.camera import PinholeCamera, rotate_about_workspace
+from mns_ros.sim.tasks import Placement
 
 pytestmark = pytest.mark.unit
 
@@ -67,3 +70,20 @@ def test_generation_is_reproducible_from_the_seed(policy):
 def test_bad_instance_count(policy):
     with pytest.raises(ValueError, match="instances must be >= 1, got 0"):
         record_instances(policy, 0, seed=0)
+
+
+def test_the_start_postures_replay_and_reproduce_each_row(policy, records):
+    ds = build_dataset(
+        records, {"seed": 7, "instances_per_grasp": 2, "source": "mns dataset generate"}
+    )
+    starts = recorded_starts(ds.meta)
+    assert all(q is not None for q in starts)
+    sim = ArmSim()
+    for r in (0, 3, 5):  # the row grasped again from its start: the very same motor sequence
+        pl = ds.meta["placements"][r]
+        placement = Placement(pl["grasp"], tuple(pl["xy"]), tuple(pl["size"]), pl["yaw"])
+        motor = to_unit(run_grasp(sim, policy, placement, start=starts[r]).motor, ds.joint_range)
+        np.testing.assert_array_equal(motor, ds.motor[r])
+    moved = dict(ds.meta, placements=[dict(p, xy=[0.0, 0.0]) for p in ds.meta["placements"]])
+    assert recorded_starts(moved) == [None] * 6  # a row it cannot find: None, not a guess
+    assert recorded_starts(dict(ds.meta, source="csv")) == [None] * 6

@@ -15,7 +15,10 @@ import numpy as np
 import pytest
 from helpers import alive, client_of, diagnostics_until, fast_params, graph_up
 
+from mns_ros.body import N_ARM
+from mns_ros.client import GraspStatus
 from mns_ros.graph import GRAPH
+from mns_ros.motor.episode import start_posture
 from mns_ros.ros.stamps import stamp_ns
 
 pytestmark = pytest.mark.graph
@@ -95,6 +98,18 @@ def test_observed_grasp_final_mirror_equals_the_offline_pipeline(graph, client, 
     assert stamp_ns(s.start.header.stamp) == input_stamps[0]
     # F5 encodes only the robot's own grasps
     assert s.codes["f5"] == []
+
+
+def test_a_grasp_starts_from_the_posture_asked_for_and_a_bad_one_is_refused(graph, client):
+    for start, why in (([0.1] * 3, "start: 16 finite"), ([9.0] * 16, "outside the joint limits")):
+        r = client.grasp("power", "demonstrator", 0, start=start, timeout=GRASP_TIMEOUT)
+        assert r.status is GraspStatus.REFUSED and why in r.reason, r.reason
+    q0 = start_posture(np.random.default_rng(5))  # as the dataset's episodes start
+    r = client.grasp("power", "demonstrator", 0, start=q0, timeout=GRASP_TIMEOUT, need=())
+    assert r.ok, f"{r.status.value}: {r.reason}\n{graph.node_logs()}"
+    t0 = stamp_ns(r.sequence.start.header.stamp)
+    before = [q for t, q in client._joints[OTHER] if t < t0]  # s_0, the policy's first state
+    assert before and np.degrees(np.abs(before[-1][:N_ARM] - q0[:N_ARM])).max() < 1.0
 
 
 def test_own_grasp_is_encoded_by_f5_as_offline_and_seen_from_four_perspectives(

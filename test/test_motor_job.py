@@ -27,7 +27,7 @@ def policy():
     return p
 
 
-def job(policy, **config):
+def job(policy, start=None, **config):
     return GraspJob(
         7,
         PLACEMENT,
@@ -37,6 +37,7 @@ def job(policy, **config):
         JobConfig(**config),
         now=0.0,
         object_topic="arm/object_pose",
+        start=start,
     )
 
 
@@ -156,3 +157,13 @@ def test_no_pose_of_the_placed_object_and_a_reset_are_reasons_to_give_up(policy)
     refused = job(policy, home_steps=1)
     refused.state(np.array(HOME), STEP, None, 0.0)
     assert refused.place_failed("no room") == [Abandon("no room", "place")]
+
+
+def test_a_start_posture_is_sent_and_held_until_the_object_is_placed(policy):
+    q0 = np.array(HOME)
+    q0[:3] += np.radians([5.0, -7.0, 3.0])
+    j = job(policy, start=q0, home_steps=2)
+    (first,) = j.first_command(0)
+    np.testing.assert_array_equal(first.q, q0)
+    (held,) = j.state(np.array(HOME), STEP, None, 0.02)
+    np.testing.assert_array_equal(held.q, q0)

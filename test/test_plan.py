@@ -24,5 +24,8 @@ def test_plan_shows_held_out_rows_from_the_perspectives_asked_for():
     rows = {int(g.label.split("#")[1]) for g in shown}
     assert rows <= {int(r) for r in test} and len(rows) == 2 * len(GRASPS)
     assert all(g.placement is not None for g in shown)
+    # each from the posture its row was recorded from, the same at every perspective
+    assert all(g.start is not None and len(g.start) == 16 for g in shown)
+    assert len({g.start for g in shown}) == 2 * len(GRASPS)
     default = plan(rd, 1, own=0)
     assert [g.perspective for g in default[:4]] == [0, 90, 180, 270]

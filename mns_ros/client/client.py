@@ -297,9 +297,11 @@ class MnsClient:
         perspective: int = 0,
         placement=None,
         timeout: float = 10.0,
+        start=None,
     ) -> int:
         """Ask for one grasp without waiting for it; its sequence id. ``placement``: (x, y,
-        size tuple, yaw) in the actor's frame, or None for a random one. ClientError if
+        size tuple, yaw) in the actor's frame, or None for a random one; ``start``: the 16
+        joint angles the arm starts from, or None for home. ClientError if
         cacla_motor refuses or does not answer within ``timeout`` (a motor node that has
         no joint states of the actor yet - just started - is asked again until then)."""
         g = grasp if isinstance(grasp, (int, np.integer)) else grasp_index(grasp)
@@ -309,6 +311,8 @@ class MnsClient:
             x, y, size, yaw = placement
             req.position.x, req.position.y, req.yaw = float(x), float(y), float(yaw)
             req.size = [float(v) for v in size]
+        if start is not None:
+            req.start = [float(v) for v in start]
         deadline = time.monotonic() + timeout
         while True:
             if not self.poll(self.motor_client.service_is_ready, deadline - time.monotonic()):
@@ -334,6 +338,7 @@ class MnsClient:
         timeout: float = 120.0,
         need: Iterable[str] | None = None,
         recognitions: Iterable[str] = ("mirror", "stsa"),
+        start=None,
     ) -> GraspResult:
         """Perform one grasp and wait for everything the graph says about it: the RESULT,
         the final codes of ``need`` (default: STSp, mirror, STSa, and F5 for the robot's
@@ -350,7 +355,9 @@ class MnsClient:
         base = dict(grasp=name, actor=ACTORS[a], perspective=int(perspective))
         t0 = time.monotonic()
         try:
-            seq = self.request(name, a, perspective, placement, timeout=min(30.0, timeout))
+            seq = self.request(
+                name, a, perspective, placement, timeout=min(30.0, timeout), start=start
+            )
         except _Refused as exc:
             return GraspResult(GraspStatus.REFUSED, str(exc), **base)
         except ClientError as exc:

@@ -106,7 +106,9 @@ def one_grasp(
     need = ("stsp", "mirror", "stsa") + (("f5",) if g.actor == 0 else ())
     for attempt in range(attempts):
         try:
-            seq = client.request(g.grasp, g.actor, g.perspective, g.placement, timeout=30)
+            seq = client.request(
+                g.grasp, g.actor, g.perspective, g.placement, timeout=30, start=g.start
+            )
         except ClientError as exc:
             if not client.node.context.ok():  # Ctrl-C or SIGTERM shut rclpy down meanwhile
                 raise KeyboardInterrupt from None

@@ -226,14 +226,15 @@ def _probe_round(client: MnsClient, probes, grasps: int, say, opt, intermediate=
     right: dict[int, int] = {v: 0 for v in views}
     trials: dict[int, int] = {v: 0 for v in views}
     probe = Probe(grasps)
-    instances = {g.label: (g.grasp, g.placement) for g in probes}  # each with all its views
-    for grasp, placement in instances.values():
+    instances = {g.label: (g.grasp, g.placement, g.start) for g in probes}  # all views each
+    for grasp, placement, start in instances.values():
         for v in views:
             r = client.grasp(
                 grasp,
                 "demonstrator",
                 v,
                 placement=placement,
+                start=start,
                 timeout=opt.timeout,
                 need=("mirror",),
                 recognitions=("mirror",),

@@ -54,6 +54,7 @@ def imitate(
             "demonstrator",
             g.perspective,
             placement=g.placement,
+            start=g.start,
             timeout=timeout,
             need=("mirror",),
             recognitions=("mirror",),

@@ -8,6 +8,7 @@ import sys
 from dataclasses import dataclass
 
 from ..body import GRASPS, PERSPECTIVES
+from ..pipeline.generate import recorded_starts
 from ..pipeline.rundir import RunDir
 from ..ros.stamps import stamp_ns
 from .client import MnsClient
@@ -22,14 +23,16 @@ class DemoGrasp:
     perspective: int
     placement: tuple | None  # (x, y, size, yaw) in the actor's frame, None for random
     label: str
+    start: tuple | None = None  # the 16 joint angles the arm starts from, None for home
 
 
 def plan(rd: RunDir, instances: int, own: int = 1, perspectives=PERSPECTIVES) -> list[DemoGrasp]:
     """The grasps of the demo: the robot's own first (``own`` rounds of one per type,
     random placements), then the demonstrator's held-out instances (``instances`` per type,
     0: all), each from every one of ``perspectives`` (the trained four by default; the
-    camera turns to any angle). Placements are the held-out rows' recorded ones (dataset
-    metadata), so the demonstrator repeats grasps the model never trained on."""
+    camera turns to any angle). Placements and start postures are the held-out rows'
+    recorded ones (dataset metadata, :func:`recorded_starts`), so the demonstrator repeats
+    the very grasps the model never trained on."""
     ds = rd.dataset()
     _, test = rd.split()
     placements = ds.meta.get("placements") or []
@@ -38,11 +41,14 @@ def plan(rd: RunDir, instances: int, own: int = 1, perspectives=PERSPECTIVES) ->
     for g in range(len(GRASPS)):
         rows = [int(r) for r in test if ds.grasp[r] == g]
         chosen += rows[:instances] if instances else rows
+    starts = recorded_starts(ds.meta)
     for r in chosen:
         pl = placements[r] if r < len(placements) else None
         placement = (pl["xy"][0], pl["xy"][1], pl["size"], pl["yaw"]) if pl else None
+        q = starts[r] if r < len(starts) else None
+        start = None if q is None else tuple(float(v) for v in q)
         for p in perspectives:
-            out.append(DemoGrasp(1, int(ds.grasp[r]), p, placement, f"held-out #{r}"))
+            out.append(DemoGrasp(1, int(ds.grasp[r]), p, placement, f"held-out #{r}", start))
     return out
 
 

@@ -2,7 +2,8 @@
 (pure Python: the ``cacla_motor`` node feeds it joint states and carries out its actions).
 
 Phases, one per joint state of the acting arm:
-1. ``home``: the arm is sent home and held there for ``home_steps`` steps;
+1. ``home``: the arm is sent to its start posture (home, or the request's) and held
+   there for ``home_steps`` steps;
 2. ``place``: the object is placed (a :class:`Place` action, sent again after
    ``service_retry`` s without an answer; abandoned after ``service_timeout`` s);
 3. ``settle``: the placed object settles for ``settle_steps`` steps;
@@ -98,6 +99,7 @@ class GraspJob:
         config: JobConfig,
         now: float,
         object_topic: str = "the object pose topic",
+        start: np.ndarray | None = None,
     ):
         self.seq = seq
         self.placement = placement
@@ -121,15 +123,16 @@ class GraspJob:
         self.end_t = 0
         self.success: bool | None = None
         self.abandoned: str | None = None
-        self.target = np.array(HOME)  # the targets held outside the run phase
+        self.start = np.array(HOME if start is None else start, dtype=float)
+        self.target = self.start.copy()  # the targets held outside the run phase
 
     @property
     def done(self) -> bool:
         return self.phase == "done"
 
     def first_command(self, t: int) -> list:
-        """The home posture, sent as soon as the request is accepted."""
-        return [Command(np.array(HOME), t)]
+        """The start posture, sent as soon as the request is accepted."""
+        return [Command(self.start.copy(), t)]
 
     # --- the simulator's answers ---------------------------------------------------------
     def placed(self, sim_time_ns: int, now: float) -> None:

@@ -25,7 +25,7 @@ from sensor_msgs.msg import JointState
 from ..body import ACTORS, GRASPS, JOINT_NAMES
 from ..graph import ACTOR_TOPICS, node
 from ..models.io import ModelFileError
-from ..motor.executive import ExecutivePolicy
+from ..motor.executive import HI, LO, ExecutivePolicy
 from ..motor.job import Abandon, Command, Event, GraspJob, JobConfig, Place
 from ..paths import default_motor_dir, resolve_run_dir
 from ..ros.motor_reports import ABANDONED, NOT_READY
@@ -117,6 +117,9 @@ class CaclaMotorNode(MnsNode):
     # --- requests ------------------------------------------------------------------------
     def _request(self, req: RequestGrasp.Request, res: RequestGrasp.Response):
         problem, placement = self._check_request(req)
+        start = None
+        if not problem:
+            problem, start = self._check_start(req.start)
         if problem:
             res.accepted, res.message = False, problem
             self.count("requests_refused")
@@ -133,6 +136,7 @@ class CaclaMotorNode(MnsNode):
             self.config,
             time.monotonic(),
             ACTOR_TOPICS[actor]["object"],
+            start,
         )
         self._do(self.job, self.job.first_command(self.latest_t[actor]))
         res.accepted, res.sequence_id = True, seq
@@ -169,6 +173,18 @@ class CaclaMotorNode(MnsNode):
         xy = (float(req.position.x), float(req.position.y))
         size = tuple(float(v) for v in req.size)
         return None, tasks.Placement(grasp, xy, size, float(req.yaw))
+
+    def _check_start(self, start):
+        """The request's start posture (None: home), or why it is refused."""
+        if len(start) == 0:
+            return None, None
+        q = np.asarray(start, dtype=float)
+        if len(q) != len(JOINT_NAMES) or not np.isfinite(q).all():
+            return f"start: {len(JOINT_NAMES)} finite joint angles (rad) or none for home", None
+        out = [JOINT_NAMES[j] for j in np.flatnonzero((q < LO - 1e-9) | (q > HI + 1e-9))]
+        if out:
+            return f"start: {', '.join(out)} outside the joint limits", None
+        return None, q
 
     # --- inputs --------------------------------------------------------------------------
     def _on_pose(self, actor: str, msg: PoseStamped) -> None:

@@ -47,6 +47,27 @@ def record_instances(
     return records
 
 
+def recorded_starts(meta: dict) -> list[np.ndarray | None]:
+    """The start posture (16 joint angles) each row of a generated dataset was grasped
+    from, or None for a row it cannot be found for (a dataset from elsewhere). The
+    postures are not stored: they are replayed from the seed by the draws
+    ``record_instances`` made, and a row's is the one drawn beside its recorded placement
+    (so a dataset of chosen rows, or one whose draws no longer replay, still maps right
+    or to None, never to another row's posture)."""
+    placements = meta.get("placements") or []
+    seed, n = meta.get("seed"), meta.get("instances_per_grasp")
+    if meta.get("source") != "mns dataset generate" or seed is None or not n:
+        return [None] * len(placements)
+    rng = np.random.default_rng(int(seed))
+    drawn = {}
+    for _ in range(int(n)):
+        for grasp in GRASPS:
+            pl = tasks.sample_placement(grasp, rng)
+            # keyed without the yaw: an episode may turn a card's by pi (it looks the same)
+            drawn[(grasp, *pl.xy, *pl.size)] = start_posture(rng)
+    return [drawn.get((p["grasp"], *p["xy"], *p["size"])) for p in placements]
+
+
 def perspective_pixels(
     keypoints: np.ndarray, camera: cam.PinholeCamera | None = None
 ) -> np.ndarray:
