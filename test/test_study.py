@@ -186,7 +186,8 @@ def test_mns_study_writes_study_json_with_the_keys(tmp_path, mns):
     synthetic_dataset(4, seed=0, spread=2.0).save(str(data))
     out = tmp_path / "study"
     args = ["study", "--profile", "quick", "--seeds", "2", "--out", str(out)]
-    args += ["--dataset", str(data), "--angles", "none", "--json", "--quiet"]
+    args += ["--dataset", str(data), "--angles", "none", "--demonstrator", "none"]
+    args += ["--json", "--quiet"]
     for s in TINY:
         args += ["--set", s]
     r = mns(*args, timeout=240)
@@ -220,3 +221,27 @@ def test_study_on_a_set_shaped_unlike_the_robots(tmp_path):
     assert all(len(s["early"]["curve"][d]) == len(study.FRACTIONS) for d in s["early"]["curve"])
     assert 0 < s["early"]["stable_fraction"]["mean"] <= 1
     assert s["prune_readings"]["motor"]["mean"] >= s["prune_readings"]["thesis"]["mean"]
+
+
+def test_the_demonstrator_arms_views_are_measured_and_a_seed_without_them_is_redone(tmp_path):
+    from mns_ros.pipeline.viewset import ViewSet, record_view_set
+
+    rot = ViewSet.load(record_view_set(tmp_path / "rot.npz", 1, seed=5, angles=(0, 45)))
+    demo = ViewSet.load(
+        record_view_set(tmp_path / "demo.npz", 1, seed=5, angles=(0, 45), demonstrator=True)
+    )
+    assert demo.meta["views"] == "demonstrator" and rot.meta["views"] == "rotation"
+    assert len(demo.grasp) == len(rot.grasp) > 0
+    for a, b in zip(demo.pixels, rot.pixels):  # the same grasps, by the other arm: near
+        assert a.shape == b.shape and np.abs(a - b).max() < 15  # pixels of the 320 x 240 eye
+    ds = synthetic_dataset(4, seed=0, spread=2.0)
+    P = tiny_params()
+    study.run_study(ds, "sha", "quick", P, [0], tmp_path / "s", progress=False, report=False)
+    s = study.run_study(ds, "sha", "quick", P, [0], tmp_path / "s", progress=False,
+                        report=False, demonstrator=demo)  # fmt: skip
+    assert set(s["demonstrator"]["mirror"]) == {"0", "45"}
+    # STSa again with each setting changed, on the same codes
+    assert set(s["stsa_variants"]) == set(study.STSA_VARIANTS)
+    for v in s["stsa_variants"].values():
+        assert v["perspective_decodability"]["mean"] is not None or v["errors"]
+    assert s["unseen_demonstrator"]["45"]["mean"] is not None

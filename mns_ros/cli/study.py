@@ -43,6 +43,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "recorded if missing; 'none' to skip)",
     )
     p.add_argument(
+        "--demonstrator",
+        metavar="FILE",
+        default=None,
+        help="the same fresh grasps by the demonstrator arm standing at each angle (default: "
+        "the packaged data/angles_demonstrator_7204.npz, recorded if missing; 'none' to skip)",
+    )
+    p.add_argument(
         "--frozen",
         metavar="FILE",
         default=None,
@@ -67,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     from ..pipeline.study import (
         ANGLES_FILE,
         ANGLES_SEED,
+        DEMONSTRATOR_FILE,
         FROZEN_FILE,
         FROZEN_SEED,
         StudyError,
@@ -83,12 +91,19 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     try:
         ds, source = from_file(args.dataset or default_dataset())
-        angles = angles_sha = frozen = None
+        angles = angles_sha = frozen = demonstrator = None
         if args.angles != "none":
             path = Path(args.angles or share_path(*ANGLES_FILE))
             if not path.exists():
                 say(f"recording the intermediate-angle grasps into {path}")
             angles, angles_sha = ensure_view_set(path, args.instances, ANGLES_SEED, progress)
+        if args.demonstrator != "none":
+            path = Path(args.demonstrator or share_path(*DEMONSTRATOR_FILE))
+            if not path.exists():
+                say(f"recording the demonstrator arm's grasps at every angle into {path}")
+            demonstrator, _ = ensure_view_set(
+                path, args.instances, ANGLES_SEED, progress, demonstrator=True
+            )
         if args.final:
             path = Path(args.frozen or share_path(*FROZEN_FILE))
             if not path.exists():
@@ -105,6 +120,7 @@ def run(args: argparse.Namespace) -> int:
             angles=angles,
             angles_sha=angles_sha,
             frozen=frozen,
+            demonstrator=demonstrator,
             progress=progress,
             say=say,
         )

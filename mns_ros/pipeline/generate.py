@@ -28,43 +28,44 @@ from ..sim import tasks
 from ..sim.arm import ArmSim
 
 
+def draws(instances: int, seed: int):
+    """The random draws of a generation: (grasp, i, placement, start posture) for each of
+    ``instances`` grasps per type (types interleaved), from ``seed``."""
+    rng = np.random.default_rng(seed)
+    for i in range(instances):
+        for grasp in GRASPS:
+            placement = tasks.sample_placement(grasp, rng)
+            yield grasp, i, placement, start_posture(rng)
+
+
 def record_instances(
     policy: ExecutivePolicy, instances: int, seed: int, progress=None, sim: ArmSim | None = None
 ) -> list:
     """Run ``instances`` grasps per type; returns the GraspRecords (types interleaved)."""
     if instances < 1:
         raise ValueError(f"instances must be >= 1, got {instances}")
-    rng = np.random.default_rng(seed)
     sim = sim or ArmSim()
     records = []
-    for i in range(instances):
-        for grasp in GRASPS:
-            placement = tasks.sample_placement(grasp, rng)
-            rec = run_grasp(sim, policy, placement, start=start_posture(rng))
-            records.append((grasp, i, rec))
-            if progress is not None:
-                progress.update(1)
+    for grasp, i, placement, start in draws(instances, seed):
+        records.append((grasp, i, run_grasp(sim, policy, placement, start=start)))
+        if progress is not None:
+            progress.update(1)
     return records
 
 
 def recorded_starts(meta: dict) -> list[np.ndarray | None]:
     """The start posture (16 joint angles) each row of a generated dataset was grasped
     from, or None for a row it cannot be found for (a dataset from elsewhere). The
-    postures are not stored: they are replayed from the seed by the draws
-    ``record_instances`` made, and a row's is the one drawn beside its recorded placement
-    (so a dataset of chosen rows, or one whose draws no longer replay, still maps right
-    or to None, never to another row's posture)."""
+    postures are not stored: they are replayed from the seed (:func:`draws`), and a row's
+    is the one drawn beside its recorded placement (so a dataset of chosen rows, or one
+    whose draws no longer replay, still maps right or to None, never to another row's
+    posture)."""
     placements = meta.get("placements") or []
     seed, n = meta.get("seed"), meta.get("instances_per_grasp")
     if meta.get("source") != "mns dataset generate" or seed is None or not n:
         return [None] * len(placements)
-    rng = np.random.default_rng(int(seed))
-    drawn = {}
-    for _ in range(int(n)):
-        for grasp in GRASPS:
-            pl = tasks.sample_placement(grasp, rng)
-            # keyed without the yaw: an episode may turn a card's by pi (it looks the same)
-            drawn[(grasp, *pl.xy, *pl.size)] = start_posture(rng)
+    # keyed without the yaw: an episode may turn a card's by pi (it looks the same)
+    drawn = {(g, *pl.xy, *pl.size): q for g, _, pl, q in draws(int(n), int(seed))}
     return [drawn.get((p["grasp"], *p["xy"], *p["size"])) for p in placements]
 
 

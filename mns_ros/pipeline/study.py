@@ -23,13 +23,19 @@ weights and presentation order. Per seed, on the same split and the same codes:
   self view phase 1 trains on, so it is never unseen: reported, flagged). ``unseen.<angle>``
   for 45, 135, 225, 315 deg: the model trained as usual, tested on fresh grasps (seed
   ``ANGLES_SEED``) turned to that angle by the dataset's own rotation method.
+- ``demonstrator.<angle>`` (with a demonstrator view set): the same fresh grasps performed
+  by the demonstrator arm standing at every angle, seen by the robot's eye (the live
+  graph's views; pipeline.viewset); ``unseen_demonstrator.<angle>`` the intermediate ones.
 - ``early``: per held-out view, the STSp map stepped through the sequence and the mirror
   code read after every step; ``stable_fraction``: the fraction of the grasp seen when the
   recognition becomes and stays right (1 when the last step is wrong), ``at_half``: right
   with half of the grasp seen, ``curve``: recognition and overlap at 10 %, 20 %, ... 100 %.
 - ``stsa``: ``one_winner_fraction`` (held-out instances whose four views have one STSa
   winner), ``perspective_decodability`` (perspective read from the STSa code; chance
-  0.25), ``grasp_accuracy``.
+  0.25), ``grasp_accuracy``. ``stsa_variants.<name>``: the same for STSa trained again on
+  the same maps, BAL and codes with one setting changed (``STSA_VARIANTS``: without the
+  added normalisation of eq. 5.3, with the robot's own motor code or no motor input, the
+  SOM rate falling as eq. 3.25).
 - ``final``: only with ``final=True``: the same read-outs on the frozen test set (fresh
   grasps, seed ``FROZEN_SEED``, used nowhere else; docs/MIND.md "The frozen test set").
 
@@ -76,10 +82,19 @@ GENEREC_LAMS = (0.3, 0.9)
 # epochs (a smaller budget than BAL's, said in the report) with a looser settling
 GENEREC_EPOCHS = 60
 GENEREC_SETTLE = (1e-3, 30)
+# STSa again on the same codes with one setting changed (cheap: the maps and BAL are kept)
+STSA_VARIANTS = {
+    "normalize=none": {"stsa.normalize": "none"},
+    "motor=motor": {"stsa.motor": "motor"},
+    "motor=none": {"stsa.motor": "none"},
+    "alpha_end=0.01": {"stsa.alpha_end": 0.01},
+}
+STSA_KEYS = ("one_winner_fraction", "perspective_decodability", "grasp_accuracy")
 FROZEN_SEED = 7203  # the frozen test set's placement seed; used nowhere else
 ANGLES_SEED = 7204  # fresh grasps for the intermediate angles
 FROZEN_FILE = ("data", f"frozen_test_{FROZEN_SEED}.npz")
 ANGLES_FILE = ("data", f"angles_{ANGLES_SEED}.npz")
+DEMONSTRATOR_FILE = ("data", f"angles_demonstrator_{ANGLES_SEED}.npz")
 
 
 class StudyError(ValueError):
@@ -213,6 +228,7 @@ def study_seed(
     *,
     angles: ViewSet | None = None,
     frozen: ViewSet | None = None,
+    demonstrator: ViewSet | None = None,
     say: Callable[[str], None] = lambda m: None,
 ) -> dict:
     """Train one seed's run in memory and measure everything (module docstring)."""
@@ -290,16 +306,26 @@ def study_seed(
     res["unseen_lopo_note"] = "0 deg is the self view of phase 1: never unseen"
     if angles is not None:
         res["angles"] = angles.evaluate(mind, c.stsp[train], c.grasp[train])
+    if demonstrator is not None:
+        res["demonstrator"] = demonstrator.evaluate(mind, c.stsp[train], c.grasp[train])
 
     t1 = time.perf_counter()
     res["early"] = early_recognition(mind, ds, c, test)
     durations["early"] = time.perf_counter() - t1
-    sm = stsa_measures(c, test)
-    res["stsa"] = {
-        "one_winner_fraction": sm["winner_all_views_same"],
-        "perspective_decodability": sm["perspective_accuracy"],
-        "grasp_accuracy": sm["grasp_accuracy"],
-    }
+    res["stsa"] = _stsa_summary(c, test)
+    t1 = time.perf_counter()
+    res["stsa_variants"] = {}
+    for name, change in STSA_VARIANTS.items():
+        if all(P[k] == v for k, v in change.items()):
+            continue  # the profile's own setting
+        say(f"study: STSa with {name}")
+        try:
+            m2, _ = level4(codes, bal, ds, train, dict(P, **change), seeds, encoding, False,
+                           say, {})  # fmt: skip
+            res["stsa_variants"][name] = _stsa_summary(Codes(m2, ds), test)
+        except FloatingPointError as exc:  # the unnormalised lateral weights can blow up
+            res["stsa_variants"][name] = {"error": str(exc)}
+    durations["stsa_variants"] = time.perf_counter() - t1
     e2 = bal.ev["phase2"]["train"]
     res["bal"] = {
         "live": bal.live,
@@ -322,6 +348,15 @@ def study_seed(
     durations["total"] = time.perf_counter() - t0
     res["durations_s"] = durations
     return res
+
+
+def _stsa_summary(c: Codes, rows: np.ndarray) -> dict:
+    sm = stsa_measures(c, rows)
+    return {
+        "one_winner_fraction": sm["winner_all_views_same"],
+        "perspective_decodability": sm["perspective_accuracy"],
+        "grasp_accuracy": sm["grasp_accuracy"],
+    }
 
 
 # ---------------------------------------------------------------------------- the study
@@ -377,6 +412,20 @@ def aggregate(per_seed: list[dict], profile: str, P: dict, final: bool) -> dict:
                 for kind in ("mirror", "overlap", "stsp_nn")
             },
         }
+    demo = [r["demonstrator"] for r in per_seed if "demonstrator" in r]
+    if demo and len(demo) == len(per_seed):
+        out["demonstrator"] = {
+            "n": demo[0]["n"],
+            **{
+                kind: {a: interval([x[kind][a] for x in demo]) for a in demo[0][kind]}
+                for kind in ("mirror", "overlap", "stsp_nn")
+            },
+        }
+        out["unseen_demonstrator"] = {
+            str(a): out["demonstrator"]["mirror"][str(a)]
+            for a in INTERMEDIATE
+            if str(a) in out["demonstrator"]["mirror"]
+        }
     early = [r["early"] for r in per_seed]
     out["early"] = {
         "stable_fraction": interval([e["stable_fraction"] for e in early]),
@@ -400,6 +449,13 @@ def aggregate(per_seed: list[dict], profile: str, P: dict, final: bool) -> dict:
         for k in ("one_winner_fraction", "perspective_decodability", "grasp_accuracy")
     }
     out["stsa"]["perspective_chance"] = 1.0 / len(PERSPECTIVES)
+    names = {n for r in per_seed for n in r.get("stsa_variants", {})}
+    if names:
+        out["stsa_variants"] = {}
+        for n in sorted(names):
+            got = [r["stsa_variants"].get(n, {}) for r in per_seed]
+            out["stsa_variants"][n] = {k: interval([g.get(k) for g in got]) for k in STSA_KEYS}
+            out["stsa_variants"][n]["errors"] = [g["error"] for g in got if "error" in g]
     out["bal"] = {
         k: interval([r["bal"][k] for r in per_seed])
         for k in (
@@ -441,6 +497,7 @@ def run_study(
     angles: ViewSet | None = None,
     angles_sha: str | None = None,
     frozen: ViewSet | None = None,
+    demonstrator: ViewSet | None = None,
     progress: bool = True,
     say: Callable[[str], None] = lambda m: None,
     report: bool = True,
@@ -464,15 +521,23 @@ def run_study(
                         f"{path}: made with other settings or data (fingerprint "
                         f"{saved.get('fingerprint')} != {fp}); use another --out"
                     )
-                if not final or "final" in saved["result"]:
+                missing = [
+                    what
+                    for what, key, wanted in (
+                        ("the frozen test set", "final", final),
+                        ("the demonstrator's views", "demonstrator", demonstrator is not None),
+                    )
+                    if wanted and key not in saved["result"]
+                ]
+                if not missing:
                     say(f"seed {s}: done before, skipped")
                     results.append(saved["result"])
                     bar.update(1)
                     continue
-                say(f"seed {s}: retrained for the frozen test set")
+                say(f"seed {s}: retrained for {' and '.join(missing)}")
             say(f"seed {s}: training and measuring")
             r = study_seed(dataset, P, int(s), angles=angles, frozen=frozen if final else None,
-                           say=say)  # fmt: skip
+                           demonstrator=demonstrator, say=say)  # fmt: skip
             atomic_write_json(path, {"fingerprint": fp, "profile": profile, "result": r})
             results.append(r)
             bar.update(1)
@@ -487,10 +552,12 @@ def run_study(
     return study
 
 
-def ensure_view_set(path: Path, instances: int, seed: int, progress: bool) -> tuple[ViewSet, str]:
+def ensure_view_set(
+    path: Path, instances: int, seed: int, progress: bool, demonstrator: bool = False
+) -> tuple[ViewSet, str]:
     """Load a view set, recording it first when missing (deterministic from its seed)."""
     path = Path(path)
     if not path.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
-        record_view_set(path, instances, seed, progress=progress)
+        record_view_set(path, instances, seed, progress=progress, demonstrator=demonstrator)
     return ViewSet.load(path), file_sha256(path)

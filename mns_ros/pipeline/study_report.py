@@ -62,6 +62,12 @@ def _fig_unseen(study: dict, path: Path) -> None:
     ax.errorbar(
         [int(k) for k in keys], mean, yerr=err, fmt="o-", capsize=3, label="unseen (mirror)"
     )
+    if "demonstrator" in study:
+        d = study["demonstrator"]["mirror"]
+        dk = sorted(d, key=int)
+        dm, de = _err([d[k] for k in dk])
+        ax.errorbar([int(k) for k in dk], dm, yerr=de, fmt="^--", capsize=3,
+                    label="fresh grasps by the demonstrator arm (mirror)")  # fmt: skip
     degs = [str(d) for d in PERSPECTIVES]
     tm, te = _err([study["mirror"]["heldout"][d] for d in degs])
     ax.errorbar(list(PERSPECTIVES), tm, yerr=te, fmt="s", capsize=3, label="trained views (mirror)")
@@ -178,6 +184,23 @@ def markdown(study: dict) -> str:
         ]
         for k in sorted(a["mirror"], key=int):
             L.append(f"| {k} deg | {fmt(a['mirror'][k])} | {fmt(a['stsp_nn'][k])} |")
+    if "demonstrator" in study:
+        a = study["demonstrator"]
+        L += [
+            "",
+            f"The same fresh grasps ({a['n']} successful instances) performed by the "
+            "demonstrator arm standing at each angle (its own grasp in MuJoCo, seen by the "
+            "robot's eye, as the live graph's camera sees it; not the turned self "
+            "trajectory):",
+            "",
+            "| angle | mirror | overlap | 1-NN STSp (nearest trained perspective) |",
+            "|---|---|---|---|",
+        ]
+        for k in sorted(a["mirror"], key=int):
+            L.append(
+                f"| {k} deg | {fmt(a['mirror'][k])} | {fmt(a['overlap'][k])} | "
+                f"{fmt(a['stsp_nn'][k])} |"
+            )
     e = study["early"]
     L += [
         "",
@@ -201,6 +224,24 @@ def markdown(study: dict) -> str:
         f"(chance {s['perspective_chance']:.2f})",
         f"- grasp type from the STSa code: {fmt(s['grasp_accuracy'])}",
         "",
+    ]
+    if "stsa_variants" in study:
+        L += [
+            "STSa trained again on the same maps, BAL and codes, one setting changed:",
+            "",
+            "| STSa | one winner across views | perspective decodable | grasp from STSa |",
+            "|---|---|---|---|",
+            f"| as the profile | {fmt(s['one_winner_fraction'])} | "
+            f"{fmt(s['perspective_decodability'])} | {fmt(s['grasp_accuracy'])} |",
+        ]
+        for name, v in study["stsa_variants"].items():
+            failed = f" (failed on {len(v['errors'])} seeds)" if v.get("errors") else ""
+            L.append(
+                f"| `stsa.{name}`{failed} | {fmt(v['one_winner_fraction'])} | "
+                f"{fmt(v['perspective_decodability'])} | {fmt(v['grasp_accuracy'])} |"
+            )
+        L.append("")
+    L += [
         "## BAL on the train split (mean over nets, then over seeds)",
         "",
     ]

@@ -2,7 +2,10 @@
 intermediate angles 45, 135, 225, 315 deg and the frozen test set of pipeline.study. Made
 like the dataset (pipeline.generate: the packaged executive policy grasps in MuJoCo, the
 self trajectory is turned about the workspace axis and projected onto the eye), but the
-pixels are stored raw, so each run maps them with its own retina range."""
+pixels are stored raw, so each run maps them with its own retina range. With
+``demonstrator=True`` the views are not the turned self trajectory but the demonstrator
+arm's own grasp of the instance, standing at each angle in the robot's view
+(mns_ros.motor.demonstrator): what the live graph's camera sees."""
 
 from __future__ import annotations
 
@@ -15,11 +18,13 @@ from tqdm import tqdm
 from ..body import GRASPS, PERSPECTIVES
 from ..data.dataset import to_unit
 from ..models.io import load_npz, save_npz
+from ..motor.demonstrator import demonstrate
 from ..motor.train import load_policy
 from ..paths import default_motor_dir
 from ..sim import camera as cam
 from ..sim import kinematics as kin
-from .generate import record_instances
+from ..sim.arm import ArmSim
+from .generate import draws, record_instances
 from .inference import Mind, bits, top_k
 
 ALL_ANGLES = (0, 45, 90, 135, 180, 225, 270, 315)
@@ -37,38 +42,78 @@ def code_readout(mind: Mind, out: np.ndarray, grasp: np.ndarray, motor: np.ndarr
     return float(rec.mean()), float(ov.mean())
 
 
+def _demonstrated(policy, records: list, instances: int, seed: int, angles, bar) -> list:
+    """Per record, (A, T, 40) retina pixels of the demonstrator grasping the same
+    placement from the same start posture at each angle, or None when a demonstration's
+    length differs from the robot's own (the record is then kept as unsuccessful)."""
+    sim = ArmSim(demonstrator=True)
+    eye = cam.PinholeCamera.eye()
+    out = []
+    try:
+        for (_, _, rec), (_, _, _, start) in zip(records, draws(instances, seed)):
+            views = []
+            for a in angles:
+                _, world = demonstrate(sim, policy, rec.placement, a, start=start)
+                views.append(eye.retina(world) if len(world) == len(rec.motor) else None)
+                bar.update(1)
+            out.append(None if any(v is None for v in views) else np.stack(views))
+    finally:
+        sim.close()
+    return out
+
+
 def record_view_set(
-    path: Path, instances: int, seed: int, angles=ALL_ANGLES, progress: bool = False
+    path: Path,
+    instances: int,
+    seed: int,
+    angles=ALL_ANGLES,
+    progress: bool = False,
+    demonstrator: bool = False,
 ) -> Path:
     """Fresh grasps of the robot (``instances`` per type, placement seed ``seed``) by the
     packaged executive policy, kept with their raw retina pixels at ``angles`` (the
-    dataset's rotation about the workspace axis, then the eye's projection) and their
+    dataset's rotation about the workspace axis, then the eye's projection; or with
+    ``demonstrator`` the demonstrator arm's grasp of the same instance there) and their
     motor sequences in [-1, 1] (the joint ranges): a test set mapped by each run's own
     retina range."""
     policy = load_policy(default_motor_dir())
+    n = instances * len(GRASPS)
     with tqdm(
-        total=instances * len(GRASPS), desc=f"grasps (seed {seed})", disable=not progress
+        total=n * (1 + len(angles) * demonstrator),
+        desc=f"grasps (seed {seed})",
+        disable=not progress,
     ) as bar:
         records = record_instances(policy, instances, seed, progress=bar)
-    eye = cam.PinholeCamera.eye()
+        eye = cam.PinholeCamera.eye()
+        if demonstrator:
+            pixels = _demonstrated(policy, records, instances, seed, angles, bar)
+        else:
+            pixels = [
+                np.stack([eye.retina(cam.rotate_about_workspace(r.keypoints, a)) for a in angles])
+                for _, _, r in records
+            ]
     motor = [to_unit(r.motor, kin.JOINT_RANGE) for _, _, r in records]
-    pixels = [
-        np.stack([eye.retina(cam.rotate_about_workspace(r.keypoints, a)) for a in angles])
-        for _, _, r in records
-    ]
+    success = [r.success and p is not None for (_, _, r), p in zip(records, pixels)]
+    pixels = [np.zeros((len(angles), len(m), cam.N_RETINA)) if p is None else p
+              for p, m in zip(pixels, motor)]  # fmt: skip
     save_npz(
         path,
         VIEWSET_KIND,
         VIEWSET_VERSION,
         {
             "grasp": np.array([GRASPS.index(g) for g, _, _ in records], dtype=np.int64),
-            "success": np.array([r.success for _, _, r in records]),
+            "success": np.array(success),
             "lengths": np.array([len(m) for m in motor], dtype=np.int64),
             "motor": np.concatenate(motor).astype(np.float32),
             "pixels": np.concatenate(pixels, axis=1).astype(np.float32),
             "angles": np.array(angles, dtype=np.int64),
         },
-        {"seed": int(seed), "instances_per_grasp": int(instances), "source": "record_view_set"},
+        {
+            "seed": int(seed),
+            "instances_per_grasp": int(instances),
+            "source": "record_view_set",
+            "views": "demonstrator" if demonstrator else "rotation",
+        },
     )
     return path
 
