@@ -48,6 +48,19 @@ def test_encoder_success_never_exceeds_the_separable_ceiling():
     assert E.encoder_separable_share(BAL(4, 3, 4)) is None
 
 
+def test_both_initial_weight_readings_run_and_the_cli_offers_every_one():
+    from mns_ros.cli.experiment import BAL_INITS
+    from mns_ros.models.bal import INITS
+
+    assert BAL_INITS == INITS
+    std = E.run_experiment("encoder", nets=200, epochs=1, progress=False, init="fan_in")
+    var = E.run_experiment("encoder", nets=200, epochs=1, progress=False, init="fan_in_var")
+    assert (std.result["init"], var.result["init"]) == ("fan_in", "fan_in_var")
+    assert var.result["mse_F"] != std.result["mse_F"]  # the nets did start elsewhere
+    with pytest.raises(ValueError, match="init"):
+        E.run_experiment("encoder", algo="generec", epochs=1, progress=False, init="input_var")
+
+
 def test_run_results_have_the_documented_keys():
     run = E.run_experiment("complex", nets=6, epochs=400, progress=False)
     r = run.result

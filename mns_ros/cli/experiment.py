@@ -19,6 +19,9 @@ import sys
 from ..argtypes import positive_float, positive_int
 from ._errors import CliError
 
+# models.bal.INITS, spelled out: importing the model here would load numba for every command
+BAL_INITS = ("fan_in", "input", "fan_in_var", "input_var")
+
 ORDER = 40
 TASK_OF = {"bal-encoder": "encoder", "bal-sparse": "sparse", "bal-complex": "complex"}
 
@@ -92,6 +95,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         )
         t.add_argument(
             "--algo", choices=("bal", "generec"), default="bal", help="algorithm (default bal)"
+        )
+        t.add_argument(
+            "--init",
+            choices=BAL_INITS,
+            default="fan_in",
+            help="BAL's initial weights: sigma = (n + 1)^(-1/2) read as the standard deviation "
+            "(fan_in, default; input: n = n_x throughout) or (n + 1)^(-1/4) as the variance "
+            "reading gives it (fan_in_var, input_var: what mns train uses)",
         )
         t.add_argument("--out", metavar="DIR", help="write result.json and curves.png here")
         t.set_defaults(func=run_one)
@@ -177,6 +188,8 @@ def _out_dir(path: str) -> str:
 def run_one(args: argparse.Namespace) -> int:
     if args.algo == "generec" and args.lr_hidden is not None:
         raise CliError("--lr-hidden: the two-learning-rate variant exists for BAL only")
+    if args.algo == "generec" and args.init != "fan_in":
+        raise CliError("--init: the initial-weight readings are BAL's")
     task = TASK_OF[args.experiment]
     out = _out_dir(args.out) if args.out else None
     from ..pipeline.experiments import plot_curves, run_experiment, write_json
@@ -193,6 +206,7 @@ def run_one(args: argparse.Namespace) -> int:
         complex_targets=args.complex_targets,
         threads=args.threads,
         progress=not args.no_progress,
+        init=args.init,
     )
     print(_table(run.result))
     if out:

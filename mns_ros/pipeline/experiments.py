@@ -178,14 +178,20 @@ def run_experiment(
     measure_every: int | None = None,
     threads: int | None = None,
     progress: bool = True,
+    init: str = "fan_in",
 ) -> Run:
-    """Train ``nets`` nets on ``task`` and summarise them (see the module docstring)."""
+    """Train ``nets`` nets on ``task`` and summarise them (see the module docstring).
+    ``init``: BAL's reading of the initial weights' spread (models.bal.INITS; the 5.2
+    experiments' default is the standard-deviation reading, the pipeline's the variance
+    one)."""
     if task not in TASKS:
         raise ValueError(f"task: expected one of {', '.join(TASKS)}, got {task!r}")
     if algo not in ALGOS:
         raise ValueError(f"algo: expected one of {', '.join(ALGOS)}, got {algo!r}")
     if algo == "generec" and lr_hidden is not None:
         raise ValueError("lr_hidden: the two-learning-rate variant exists for BAL only")
+    if algo == "generec" and init != "fan_in":
+        raise ValueError("init: the initial-weight readings are BAL's")
     d = DEFAULTS[task]
     nets = d["nets"] if nets is None else nets
     lr = d["lr"] if lr is None else lr
@@ -196,7 +202,14 @@ def run_experiment(
     every = measure_every if measure_every is not None else (1 if stop else max(1, epochs // 250))
     if algo == "bal":
         model = BAL(
-            X.shape[1], hidden, Y.shape[1], n_nets=nets, lam=lr, seed=seed, lam_hidden=lr_hidden
+            X.shape[1],
+            hidden,
+            Y.shape[1],
+            n_nets=nets,
+            lam=lr,
+            seed=seed,
+            lam_hidden=lr_hidden,
+            init=init,
         )
         ceiling = encoder_separable_share(model) if task == "encoder" else None
     else:
@@ -220,6 +233,7 @@ def run_experiment(
         "nets": nets,
         "lr": lr,
         "lr_hidden": lr_hidden,
+        "init": init if algo == "bal" else None,
         "epochs": epochs,
         "hidden": hidden,
         "seed": seed,
