@@ -234,8 +234,12 @@ def markdown(study: dict) -> str:
             f"| as the profile | {fmt(s['one_winner_fraction'])} | "
             f"{fmt(s['perspective_decodability'])} | {fmt(s['grasp_accuracy'])} |",
         ]
+        n = len(study["seeds"])
         for name, v in study["stsa_variants"].items():
-            failed = f" (failed on {len(v['errors'])} seeds)" if v.get("errors") else ""
+            if v.get("errors") and len(v["errors"]) == n:
+                L.append(f"| `stsa.{name}` | failed on every seed: {v['errors'][0]} | | |")
+                continue
+            failed = f" (failed on {len(v['errors'])} of {n} seeds)" if v.get("errors") else ""
             L.append(
                 f"| `stsa.{name}`{failed} | {fmt(v['one_winner_fraction'])} | "
                 f"{fmt(v['perspective_decodability'])} | {fmt(v['grasp_accuracy'])} |"
