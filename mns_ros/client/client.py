@@ -48,7 +48,6 @@ __all__ = ["ClientError", "GraspResult", "GraspStatus", "MnsClient", "actor_of"]
 
 NOT_READY_RETRY_S = 0.1  # between requests a just-started motor node refused
 POLL_S = 0.02
-INPUT_GRACE_S = 2.0  # how long a complete grasp waits for inputs still on their way
 MAX_SEQUENCE_JOINTS = 20_000  # joint states kept with one sequence (a grasp has ~40-400)
 ACTOR_NAMES = {"self": 0, "robot": 0, "other": 1, "demonstrator": 1}
 
@@ -390,8 +389,6 @@ class MnsClient:
 
         self.poll(lambda: done() or seq in self.abandoned, max(0.0, timeout))
         s = self.sequences.get(seq)
-        if s is not None and done():  # the finals are in; the last inputs may still come
-            self.poll(s.inputs_complete, INPUT_GRACE_S)
         if base is None:
             base = dict(grasp="?", actor="?", perspective=0)
             if s is not None and s.start is not None:

@@ -6,7 +6,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..body import PERSPECTIVES
 from ..ros.stamps import stamp_ns
 
 __all__ = ["CODE_TOPICS", "Sequence"]
@@ -69,17 +68,3 @@ class Sequence:
                 by_stamp.setdefault(t, m)
         rows = [np.asarray(by_stamp[t].retina, dtype=np.float64) for t in sorted(by_stamp)]
         return np.array(rows)
-
-    def inputs_complete(self) -> bool:
-        """Every input of the ended sequence has reached the client: ``steps`` visual
-        inputs per perspective it is seen from (all four for the robot's own grasp, its
-        own for the demonstrator's) and ``steps`` joint states of the acting arm. Topics
-        are not ordered with each other, so the finals can come before the last inputs."""
-        if self.start is None or self.end is None:
-            return False
-        n = int(self.end.steps)
-        views = PERSPECTIVES if self.actor == 0 else (self.perspective,)
-        if any(len(self.visual(p)) < n for p in views):
-            return False
-        t0, t1 = stamp_ns(self.start.header.stamp), stamp_ns(self.end.header.stamp)
-        return sum(1 for t, _ in self.joints if t0 <= t <= t1) >= n
